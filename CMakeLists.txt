@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.20)
+project(synthrl VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Synthetic pre-training for offline reinforcement learning")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(SYNTHRL_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
+option(SYNTHRL_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+option(SYNTHRL_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(SYNTHRL_BUILD_APPS "Build the synthrl program" ${PROJECT_IS_TOP_LEVEL})
+option(SYNTHRL_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
+option(SYNTHRL_WERROR "Treat warnings of project code as errors" OFF)
+option(SYNTHRL_SANITIZE "Build project code with ASan + UBSan" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+# ---- core: header-only, Eigen only -------------------------------------------------------
+add_library(synthrl INTERFACE)
+add_library(synthrl::synthrl ALIAS synthrl)
+target_include_directories(synthrl INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(synthrl INTERFACE cxx_std_20)
+target_link_libraries(synthrl INTERFACE Eigen3::Eigen Threads::Threads)
+set(SYNTHRL_EXPORTED synthrl)
+
+# ---- optional components ------------------------------------------------------------------
+include(cmake/synthrl_components.cmake)
+
+# ---- project-private warning/sanitizer flags (never propagated to consumers) --------------
+add_library(synthrl_dev_flags INTERFACE)
+# -Wno-restrict: GCC 12 false positive on std::string concatenation (GCC bug 105329).
+target_compile_options(synthrl_dev_flags INTERFACE -Wall -Wextra -Wpedantic
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+  $<$<BOOL:${SYNTHRL_WERROR}>:-Werror>)
+if(SYNTHRL_SANITIZE)
+  target_compile_options(synthrl_dev_flags INTERFACE -fsanitize=address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(synthrl_dev_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(SYNTHRL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SYNTHRL_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+if(SYNTHRL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(SYNTHRL_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+# ---- install / export ------------------------------------------------------------------------
+if(SYNTHRL_INSTALL)
+  set(SYNTHRL_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/synthrl)
+  install(TARGETS ${SYNTHRL_EXPORTED} EXPORT synthrlTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT synthrlTargets NAMESPACE synthrl:: DESTINATION ${SYNTHRL_CMAKE_DIR})
+  export(EXPORT synthrlTargets NAMESPACE synthrl::
+         FILE ${PROJECT_BINARY_DIR}/synthrlTargets.cmake)
+  configure_package_config_file(cmake/synthrlConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/synthrlConfig.cmake INSTALL_DESTINATION ${SYNTHRL_CMAKE_DIR})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/synthrlConfigVersion.cmake
+    COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+  install(FILES ${PROJECT_BINARY_DIR}/synthrlConfig.cmake
+                ${PROJECT_BINARY_DIR}/synthrlConfigVersion.cmake
+          DESTINATION ${SYNTHRL_CMAKE_DIR})
+endif()

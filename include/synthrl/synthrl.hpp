@@ -1,0 +1,11 @@
+#pragma once
+/// @file synthrl.hpp
+/// Umbrella header: the dependency-free part of synthrl (Eigen only).
+/// HDF5 and MuJoCo parts are included separately (synthrl/data/*, synthrl/env/mujoco/*).
+
+#include "synthrl/core/check.hpp"
+#include "synthrl/core/error.hpp"
+#include "synthrl/core/types.hpp"
+#include "synthrl/core/version.hpp"
+#include "synthrl/core/pcg64.hpp"
+#include "synthrl/core/rng.hpp"

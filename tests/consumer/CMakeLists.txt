@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.20)
+project(synthrl_consumer LANGUAGES CXX)
+find_package(synthrl 0.1 CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE synthrl::synthrl)
