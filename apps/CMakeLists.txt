@@ -1,1 +1,29 @@
-# populated by later work
+# The `synthrl` program: a thin layer over the headers. Each sub-command lives in
+# apps/synthrl/cmd_<name>.cpp and registers itself (see command.hpp).
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+file(GLOB SYNTHRL_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/synthrl/*.cpp)
+add_executable(synthrl_app ${SYNTHRL_APP_SOURCES})
+set_target_properties(synthrl_app PROPERTIES OUTPUT_NAME synthrl)
+target_link_libraries(synthrl_app PRIVATE synthrl::synthrl synthrl_dev_flags CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
+foreach(opt hdf5 mujoco)
+  if(TARGET synthrl::${opt})
+    target_link_libraries(synthrl_app PRIVATE synthrl::${opt})
+  endif()
+endforeach()
+if(SYNTHRL_INSTALL)
+  install(TARGETS synthrl_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+if(SYNTHRL_BUILD_TESTS)
+  # Program-level tests: exit codes, --help, --version, error lines.
+  add_test(NAME app.version COMMAND synthrl_app --version)
+  set_tests_properties(app.version PROPERTIES PASS_REGULAR_EXPRESSION "^synthrl 0\\.1\\.0" LABELS "unit;app")
+  add_test(NAME app.help COMMAND synthrl_app --help)
+  set_tests_properties(app.help PROPERTIES PASS_REGULAR_EXPRESSION "Usage" LABELS "unit;app")
+  add_test(NAME app.cli_contract
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_contract.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.cli_contract PROPERTIES LABELS "unit;app")
+endif()
