@@ -1,0 +1,1 @@
+synthrl_add_test(test_io SOURCES test_run_dir.cpp)
