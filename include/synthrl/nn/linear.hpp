@@ -1,0 +1,100 @@
+#pragma once
+/// @file nn/linear.hpp
+/// Fully connected layer, PyTorch layout (weight (out, in)).
+///
+///   forward:  y = x W^T + b               x: (N, in), W: (out, in), b: (1, out), y: (N, out)
+///             cache: x
+///   backward: dW += dy^T x                (from y = x W^T)
+///             db += sum_rows(dy)          (from + b)
+///             dx  = dy W                  (overwritten)
+
+#include <cmath>
+#include <concepts>
+
+#include "synthrl/core/check.hpp"
+#include "synthrl/core/rng.hpp"
+#include "synthrl/core/types.hpp"
+#include "synthrl/nn/init.hpp"
+
+namespace synthrl {
+
+/// y = x W^T + b with hand-written backward. Parameters "weight" (out, in) and "bias" (1, out).
+/// @tparam T floating-point scalar (`std::floating_point`).
+template <std::floating_point T>
+class Linear {
+ public:
+  Linear() = default;
+  /// Zero-initialised layer (weights set later, e.g. from a checkpoint).
+  Linear(Index in, Index out, bool bias = true) { resize(in, out, bias); }
+  /// PyTorch default init: W, b ~ U(+-1/sqrt(in)).
+  Linear(Index in, Index out, Rng& rng, bool bias = true) {
+    resize(in, out, bias);
+    if (bias) {
+      init_linear_default(W_, b_, rng);
+    } else {
+      const double bound = 1.0 / std::sqrt(static_cast<double>(in));
+      init_uniform(W_, -bound, bound, rng);
+    }
+  }
+
+  /// x: (N, in) -> y: (N, out). Caches x.
+  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
+    check_cols("Linear::forward", "x", x, W_.cols());
+    x_ = x;
+    y_.noalias() = x_ * W_.transpose();
+    if (has_bias_) y_.rowwise() += b_;
+    return y_;
+  }
+
+  /// dy: (N, out) -> dx: (N, in). Adds into dW, db.
+  const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
+    require_forwarded("Linear::backward", y_);
+    check_same_shape("Linear::backward", "dy", dy, y_);
+    dW_.noalias() += dy.transpose() * x_;
+    if (has_bias_)
+      for (Index i = 0; i < dy.rows(); ++i) db_ += dy.row(i);
+    dx_.noalias() = dy * W_;
+    return dx_;
+  }
+
+  void zero_grad() {
+    dW_.setZero();
+    db_.setZero();
+  }
+  template <class F>
+  void visit_params(F&& f) {
+    f("weight", W_, dW_);
+    if (has_bias_) f("bias", b_, db_);
+  }
+
+  Index in_features() const { return W_.cols(); }
+  Index out_features() const { return W_.rows(); }
+  bool has_bias() const { return has_bias_; }
+  Mat<T>& weight() { return W_; }
+  const Mat<T>& weight() const { return W_; }
+  RowVec<T>& bias() { return b_; }
+  const RowVec<T>& bias() const { return b_; }
+  Mat<T>& weight_grad() { return dW_; }
+  RowVec<T>& bias_grad() { return db_; }
+  /// Last output / input gradient.
+  const Mat<T>& output() const { return y_; }
+  const Mat<T>& input_grad() const { return dx_; }
+
+ private:
+  void resize(Index in, Index out, bool bias) {
+    require(in >= 1, "Linear::Linear", "in", in, ">= 1");
+    require(out >= 1, "Linear::Linear", "out", out, ">= 1");
+    has_bias_ = bias;
+    W_.setZero(out, in);
+    dW_.setZero(out, in);
+    b_.setZero(bias ? out : 0);
+    db_.setZero(bias ? out : 0);
+  }
+
+  bool has_bias_ = true;
+  Mat<T> W_, dW_;       // (out, in)
+  RowVec<T> b_, db_;    // (1, out), empty without bias
+  Mat<T> x_, y_, dx_;   // (N, in), (N, out), (N, in)
+};
+
+}  // namespace synthrl
