@@ -27,3 +27,8 @@ if(SYNTHRL_BUILD_TESTS)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_contract.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.cli_contract PROPERTIES LABELS "unit;app")
 endif()
+if(SYNTHRL_BUILD_TESTS)
+  add_test(NAME app.report_plot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/report_plot.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.report_plot PROPERTIES LABELS "unit;app")
+endif()

@@ -1,0 +1,121 @@
+// `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex]`
+// `synthrl plot RUNS_DIR... --out curves.png|svg [--column normalized_score]`
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "command.hpp"
+#include "runs.hpp"
+#include "synthrl/eval/report.hpp"
+#include "synthrl/io/run_dir.hpp"
+
+namespace {
+using synthrl::app::find_runs;
+
+void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
+  struct Opts {
+    std::vector<std::string> dirs;
+    std::string metric = "final", format = "markdown";
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = parent.add_subcommand("report", "Paper-style table over seeds from finished runs");
+  cmd->add_option("runs", o->dirs, "Directories holding run directories")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--metric", o->metric, "final (mean of the last four evaluations) or best")
+      ->check(CLI::IsMember({"final", "best"}));
+  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"markdown", "csv", "latex"}));
+  cmd->callback([o, &ctx] {
+    std::vector<synthrl::RunRecord> recs;
+    for (const auto& r : find_runs(o->dirs, "summary.json")) {
+      const auto& v = r.summary[o->metric];
+      if (!v.is_number()) continue;
+      recs.push_back({r.dataset, r.variant, r.seed, v.get<double>()});
+    }
+    if (recs.empty())
+      synthrl::fail<synthrl::DataError>("synthrl report", "no finished runs (summary.json) under the given directories");
+    synthrl::ResultTable table(recs);
+    std::cout << table.render(o->format, o->metric == "final" ? "Average Last Four" : "Best Score");
+    (void)ctx;
+  });
+}
+
+void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
+  struct Opts {
+    std::vector<std::string> dirs;
+    std::string out, column = "normalized_score", title;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = parent.add_subcommand("plot", "Learning curves (mean ± std over seeds) with gnuplot");
+  cmd->add_option("runs", o->dirs, "Directories holding run directories")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", o->out, "Output image (.png or .svg)")->required();
+  cmd->add_option("--column", o->column, "progress.csv column to plot");
+  cmd->add_option("--title", o->title, "Figure title");
+  cmd->callback([o, &ctx] {
+    namespace fs = std::filesystem;
+    const fs::path out(o->out);
+    const std::string ext = out.extension().string();
+    if (ext != ".png" && ext != ".svg")
+      synthrl::fail<synthrl::InvalidArgument>("synthrl plot", "--out extension", ext, ".png or .svg");
+    // curves[dataset][variant][update] -> values over seeds
+    std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
+    for (const auto& r : find_runs(o->dirs, "progress.csv")) {
+      synthrl::RunDir run(r.dir, true);
+      for (const auto& row : run.rows())
+        curves[r.dataset][r.variant][row.update].push_back(synthrl::RunDir::value(row, o->column));
+    }
+    if (curves.empty())
+      synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv under the given directories");
+    const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+    const fs::path data_dir = dir / (out.stem().string() + "_data");
+    fs::create_directories(data_dir);
+    std::ostringstream gp;
+    const std::size_t panels = curves.size();
+    const std::size_t cols = panels < 3 ? panels : 3, rows = (panels + cols - 1) / cols;
+    const fs::path tmp = dir / (out.stem().string() + ".tmp" + ext);
+    gp << "set terminal " << (ext == ".png" ? "pngcairo" : "svg") << " size " << 480 * cols << ","
+       << 360 * rows << (ext == ".png" ? " enhanced font 'Sans,10'" : "") << "\n";
+    gp << "set output '" << tmp.string() << "'\n";
+    gp << "set multiplot layout " << rows << "," << cols
+       << (o->title.empty() ? "" : " title '" + o->title + "'") << "\n";
+    gp << "set xlabel 'updates'\nset ylabel '" << o->column << "' noenhanced\nset key top left\nset grid\n"
+       << "set style fill transparent solid 0.2 noborder\n";
+    int file_id = 0;
+    for (const auto& [dataset, variants] : curves) {
+      gp << "set title '" << dataset << "' noenhanced\nplot ";
+      int k = 0;
+      for (const auto& [variant, points] : variants) {
+        const fs::path f = data_dir / ("curve" + std::to_string(file_id++) + ".dat");
+        std::ofstream df(f);
+        df << "# update mean std seeds (" << dataset << ", " << variant << ")\n";
+        for (const auto& [u, vals] : points) {
+          const auto c = synthrl::aggregate(vals);
+          df << u << " " << c.mean << " " << c.std << " " << c.n << "\n";
+        }
+        gp << (k ? ", " : "") << "'" << f.string() << "' u 1:($2-$3):($2+$3) w filledcurves lc " << k + 1
+           << " notitle, '' u 1:2 w linespoints lw 2 pt 7 ps 0.5 lc " << k + 1 << " title '" << variant
+           << "' noenhanced";
+        ++k;
+      }
+      gp << "\n";
+    }
+    gp << "unset multiplot\nset output\n";
+    const fs::path script = data_dir / "plot.gp";
+    std::ofstream(script) << gp.str();
+    const std::string cmdline = "gnuplot '" + script.string() + "' 2>&1";
+    if (std::system(cmdline.c_str()) != 0 || !fs::exists(tmp)) {
+      fs::remove(tmp);
+      synthrl::fail<synthrl::IoError>("synthrl plot", "gnuplot failed (is gnuplot installed?) on " + script.string());
+    }
+    fs::rename(tmp, out);
+    ctx.emit({{"plot", out.string()}, {"panels", panels}, {"script", script.string()}});
+  });
+}
+
+void setup(CLI::App& parent, synthrl::app::Context& ctx) {
+  setup_report(parent, ctx);
+  setup_plot(parent, ctx);
+}
+}  // namespace
+SYNTHRL_REGISTER_COMMAND(report, setup)

@@ -1,0 +1,83 @@
+#pragma once
+// Finding finished runs under directories and reading their labels, for `report` and `plot`.
+// A run directory holds config.json, progress.csv and summary.json (spec CLI.md). Its table
+// labels come from cell.json (written by `synthrl sweep`: {"dataset","variant","seed"}) or,
+// for hand-made runs, from config.json: dataset = "dataset_name" | stem of "dataset" | "env",
+// variant = "variant" | "<algorithm>" + "+pretrained" when "init" is set, seed = "seed".
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "synthrl/core/check.hpp"
+
+namespace synthrl::app {
+
+struct RunInfo {
+  std::filesystem::path dir;
+  std::string dataset, variant;
+  std::int64_t seed = 0;
+  nlohmann::json summary;  // empty when the run has no summary.json yet
+};
+
+inline nlohmann::json read_json_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  if (!in) fail<IoError>("read_json_file", "cannot open " + p.string());
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    fail<DataError>("read_json_file", p.string() + " is not valid JSON: " + e.what());
+  }
+}
+
+inline RunInfo describe_run(const std::filesystem::path& dir) {
+  RunInfo r;
+  r.dir = dir;
+  nlohmann::json cfg = std::filesystem::exists(dir / "config.json") ? read_json_file(dir / "config.json")
+                                                                     : nlohmann::json::object();
+  auto str = [](const nlohmann::json& j, const char* k) {
+    return j.contains(k) && j[k].is_string() ? j[k].get<std::string>() : std::string();
+  };
+  if (std::filesystem::exists(dir / "cell.json")) {
+    const auto cell = read_json_file(dir / "cell.json");
+    r.dataset = str(cell, "dataset");
+    r.variant = str(cell, "variant");
+    r.seed = cell.value("seed", std::int64_t{0});
+  } else {
+    r.dataset = str(cfg, "dataset_name");
+    if (r.dataset.empty() && !str(cfg, "dataset").empty())
+      r.dataset = std::filesystem::path(str(cfg, "dataset")).stem().string();
+    if (r.dataset.empty()) r.dataset = str(cfg, "env");
+    r.variant = str(cfg, "variant");
+    if (r.variant.empty()) {
+      r.variant = str(cfg, "algorithm");
+      if (!str(cfg, "init").empty()) r.variant += "+pretrained";
+    }
+    r.seed = cfg.contains("seed") && cfg["seed"].is_number_integer() ? cfg["seed"].get<std::int64_t>() : 0;
+  }
+  if (r.dataset.empty()) r.dataset = dir.parent_path().filename().string();
+  if (r.variant.empty()) r.variant = "run";
+  if (std::filesystem::exists(dir / "summary.json")) r.summary = read_json_file(dir / "summary.json");
+  return r;
+}
+
+/// Every directory under `roots` (recursively, roots included) that holds `marker`.
+inline std::vector<RunInfo> find_runs(const std::vector<std::string>& roots, const char* marker) {
+  std::vector<RunInfo> out;
+  for (const auto& root : roots) {
+    if (!std::filesystem::is_directory(root))
+      fail<InvalidArgument>("find_runs", "runs directory", root, "an existing directory");
+    std::vector<std::filesystem::path> dirs{root};
+    for (const auto& e : std::filesystem::recursive_directory_iterator(root))
+      if (e.is_directory()) dirs.push_back(e.path());
+    std::sort(dirs.begin(), dirs.end());
+    for (const auto& d : dirs)
+      if (std::filesystem::exists(d / marker)) out.push_back(describe_run(d));
+  }
+  return out;
+}
+
+}  // namespace synthrl::app
