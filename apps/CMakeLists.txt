@@ -32,3 +32,8 @@ if(SYNTHRL_BUILD_TESTS)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/report_plot.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.report_plot PROPERTIES LABELS "unit;app")
 endif()
+if(SYNTHRL_BUILD_TESTS)
+  add_test(NAME app.sweep_plan
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_plan.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.sweep_plan PROPERTIES LABELS "unit;app;python")
+endif()

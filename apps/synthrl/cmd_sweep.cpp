@@ -1,0 +1,233 @@
+// `synthrl sweep SWEEP.json [--jobs N] [--slurm OUT.sbatch] [--cell I] [--dry-run] [--out DIR]`
+// Runs a grid of experiments (see sweep.hpp for the file format) on a local pool of processes,
+// or writes a Slurm job-array script with one array task per cell. Finished cells (summary.json)
+// are skipped; interrupted ones resume from their checkpoint.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include "command.hpp"
+#include "sweep.hpp"
+#include "synthrl/io/progress.hpp"
+#include "synthrl/io/run_dir.hpp"
+
+extern char** environ;
+
+namespace {
+namespace fs = std::filesystem;
+using namespace synthrl::app;
+
+std::string self_exe() {
+  std::error_code ec;
+  const auto p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) synthrl::fail<synthrl::IoError>("synthrl sweep", "cannot find the program's own path");
+  return p.string();
+}
+
+/// Starts `synthrl args...` with stdout and stderr appended to `log`; returns the pid.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const std::string exe = self_exe();
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) synthrl::fail<synthrl::IoError>("synthrl sweep", "cannot start " + exe);
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+void run_step(const std::vector<std::string>& args, const fs::path& log) {
+  {
+    std::ofstream l(log, std::ios::app);
+    l << "$ synthrl";
+    for (const auto& a : args) l << ' ' << a;
+    l << '\n';
+  }
+  const int rc = wait_exit(spawn(args, log));
+  if (rc != 0)
+    synthrl::fail<synthrl::IoError>("synthrl sweep",
+                                    "step `" + args[1] + " " + args[2] + "` exited with " + std::to_string(rc) +
+                                        " (see " + log.string() + ")");
+}
+
+/// Exclusive advisory lock held for the lifetime of the object (shared pre-training).
+class FileLock {
+ public:
+  explicit FileLock(const fs::path& p) : fd_(::open(p.c_str(), O_CREAT | O_RDWR, 0644)) {
+    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0)
+      synthrl::fail<synthrl::IoError>("synthrl sweep", "cannot lock " + p.string());
+  }
+  ~FileLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  int fd_;
+};
+
+/// Runs one cell to completion in this process (its steps as child processes). Returns false
+/// when it was already finished.
+bool run_cell(const SweepCell& c, int threads) {
+  if (fs::exists(c.dir / "summary.json")) return false;
+  fs::create_directories(c.dir);
+  const fs::path log = c.dir / "log.txt";
+  synthrl::JsonObject cell;
+  cell.set("dataset", c.dataset).set("variant", c.variant).set("seed", c.seed).set("index", static_cast<std::int64_t>(c.index));
+  if (c.has_pretrain) cell.set("pretrain", c.pretrain.dir.string());
+  synthrl::detail::write_text_atomic(c.dir / "cell.json", cell.dump(2) + "\n");
+  if (c.has_pretrain) {
+    fs::create_directories(c.pretrain.dir);
+    FileLock lock(c.pretrain.dir.string() + ".lock");
+    if (!fs::exists(c.pretrain.done_marker())) {
+      const fs::path plog = c.pretrain.dir / "log.txt";
+      const auto& gen = c.pretrain.steps[0];
+      if (!fs::exists(c.pretrain.dir / "data.h5")) run_step(gen.args, plog);
+      auto pre = c.pretrain.steps[1].args;
+      if (fs::exists(c.pretrain.checkpoint())) pre.push_back("--resume");
+      run_step(pre, plog);
+      std::ofstream(c.pretrain.done_marker()) << "ok\n";
+    }
+  }
+  auto args = c.train.args;
+  args.insert(args.end(), {"--threads", std::to_string(threads)});
+  if (fs::exists(c.dir / "checkpoint.h5")) args.push_back("--resume");
+  run_step(args, log);
+  return true;
+}
+
+std::string slurm_script(const SweepPlan& p, const fs::path& sweep_file, int threads) {
+  const auto& s = p.slurm;
+  const int cpus = s.value("cpus", threads > 0 ? threads : 1);
+  std::string t = "#!/bin/bash\n";
+  t += "# Slurm job array for the synthrl sweep '" + p.name + "': one array task per cell (" +
+       std::to_string(p.cells.size()) + " cells).\n# Submit with: sbatch " + "<this file>\n";
+  t += "#SBATCH --job-name=" + safe_label(p.name) + "\n";
+  std::string array = "0-" + std::to_string(p.cells.size() - 1);
+  if (s.contains("max_parallel")) array += "%" + s["max_parallel"].dump();
+  t += "#SBATCH --array=" + array + "\n";
+  t += "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
+  t += "#SBATCH --mem=" + s.value("mem", std::string("8G")) + "\n";
+  t += "#SBATCH --time=" + s.value("time", std::string("72:00:00")) + "\n";
+  if (s.contains("partition")) t += "#SBATCH --partition=" + s["partition"].get<std::string>() + "\n";
+  if (s.contains("account")) t += "#SBATCH --account=" + s["account"].get<std::string>() + "\n";
+  t += "#SBATCH --output=" + (p.out / "slurm" / "%A_%a.log").string() + "\n";
+  t += "set -euo pipefail\n";
+  t += "exec " + self_exe() + " --quiet sweep " + fs::absolute(sweep_file).string() + " --out " + p.out.string() +
+       " --cell \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
+  return t;
+}
+
+void setup(CLI::App& parent, Context& ctx) {
+  struct Opts {
+    std::string file, slurm, out;
+    int jobs = 1, threads = 0;
+    long cell = -1;
+    bool dry = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = parent.add_subcommand("sweep", "Grid of runs on a local pool of processes or a Slurm job array");
+  cmd->add_option("sweep", o->file, "SWEEP.json")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--jobs", o->jobs, "Runs at once on this machine")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o->threads, "Threads per run (default: cores / jobs)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--slurm", o->slurm, "Write a Slurm job-array script here instead of running");
+  cmd->add_option("--cell", o->cell, "Run only this cell (used by the Slurm array)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--out", o->out, "Override the sweep's output directory");
+  cmd->add_flag("--dry-run", o->dry, "Print the plan (cells and commands) as JSON");
+  cmd->callback([o, &ctx] {
+    const auto t0 = std::chrono::steady_clock::now();
+    const SweepPlan plan = plan_sweep(o->file, o->out);
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = o->threads > 0 ? o->threads : std::max(1, cores / o->jobs);
+    if (o->dry) {
+      nlohmann::json cells = nlohmann::json::array();
+      for (const auto& c : plan.cells) {
+        nlohmann::json jc = {{"index", c.index}, {"dataset", c.dataset}, {"variant", c.variant},
+                             {"seed", c.seed}, {"dir", c.dir.string()}, {"train", c.train.args}};
+        if (c.has_pretrain)
+          jc["pretrain"] = {{"hash", c.pretrain.hash}, {"dir", c.pretrain.dir.string()},
+                            {"generate", c.pretrain.steps[0].args}, {"pretrain", c.pretrain.steps[1].args}};
+        cells.push_back(jc);
+      }
+      ctx.emit({{"cells", cells}, {"threads_per_run", threads}});
+      return;
+    }
+    if (!o->slurm.empty()) {
+      synthrl::detail::write_text_atomic(o->slurm, slurm_script(plan, o->file, o->threads));
+      fs::permissions(o->slurm, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+      ctx.emit({{"slurm", o->slurm}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
+      return;
+    }
+    if (o->cell >= 0) {
+      if (static_cast<std::size_t>(o->cell) >= plan.cells.size())
+        synthrl::fail<synthrl::InvalidArgument>("synthrl sweep", "--cell", o->cell, "< " + std::to_string(plan.cells.size()));
+      const bool ran = run_cell(plan.cells[static_cast<std::size_t>(o->cell)], threads);
+      ctx.emit({{"cell", o->cell}, {"status", ran ? "done" : "skipped"}});
+      return;
+    }
+    // Local pool: each cell is a child `synthrl sweep FILE --cell i`, at most --jobs at once.
+    fs::create_directories(plan.out);
+    synthrl::ProgressBar bar("sweep", static_cast<std::int64_t>(plan.cells.size()), !ctx.quiet);
+    std::map<pid_t, std::size_t> running;
+    std::vector<std::size_t> failed;
+    std::size_t next = 0, finished = 0, skipped = 0;
+    auto reap = [&] {
+      int status = 0;
+      const pid_t pid = ::wait(&status);
+      if (pid < 0) return;
+      const std::size_t i = running.at(pid);
+      running.erase(pid);
+      if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) failed.push_back(i);
+      bar.update(static_cast<std::int64_t>(++finished), std::to_string(failed.size()) + " failed");
+    };
+    while (next < plan.cells.size() || !running.empty()) {
+      if (next < plan.cells.size() && static_cast<int>(running.size()) < o->jobs) {
+        const auto& c = plan.cells[next];
+        if (fs::exists(c.dir / "summary.json")) {
+          ++skipped;
+          bar.update(static_cast<std::int64_t>(++finished), "skipped finished cell");
+        } else {
+          fs::create_directories(c.dir);
+          std::vector<std::string> args = {"--quiet", "sweep", fs::absolute(o->file).string(), "--out",
+                                           plan.out.string(), "--cell", std::to_string(c.index), "--threads",
+                                           std::to_string(threads)};
+          running[spawn(args, c.dir / "log.txt")] = c.index;
+        }
+        ++next;
+        continue;
+      }
+      reap();
+    }
+    bar.finish();
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ctx.emit({{"cells", plan.cells.size()}, {"skipped", skipped}, {"failed", failed}, {"seconds", secs},
+              {"out", plan.out.string()}});
+    if (!failed.empty())
+      synthrl::fail<synthrl::IoError>("synthrl sweep", std::to_string(failed.size()) + " cell(s) failed; see log.txt in their run directories");
+  });
+}
+}  // namespace
+SYNTHRL_REGISTER_COMMAND(sweep, setup)

@@ -1,0 +1,193 @@
+#pragma once
+// Sweep planning for `synthrl sweep SWEEP.json`: expands the grid
+//   datasets x variants x seeds
+// into cells, each one run directory with a stable name <out>/<dataset>/<variant>/seed<seed>,
+// and the program invocations that produce it:
+//   1. (pre-trained variants) `synthrl generate ...` + `synthrl pretrain ...`, shared by every cell
+//      that needs the same pre-training: the directory is <out>/_pretrain/<hash> where <hash> is a
+//      content hash of the whole pre-training config (algorithm, generator, pre-training flags,
+//      downstream env for CQL, seed) — never a name that hides the seed or the dataset;
+//   2. `synthrl train <algorithm> ...` with the dataset, the seed and every flag of "train".
+//
+// SWEEP.json:
+// {
+//   "name": "cql-pendulum",                 // job name (Slurm)
+//   "out": "runs",                          // relative to the sweep file unless absolute
+//   "algorithm": "cql",                     // cql | dt
+//   "datasets": [{"name": "pendulum-medium", "file": "pendulum_medium.h5", "env": "pendulum"}],
+//   "variants": [
+//     {"name": "CQL"},
+//     {"name": "CQL+MDP", "generate": {"scheme": "mdp", "states": 100, "actions": 100,
+//                                      "trajectories": 100, "length": 100},
+//      "pretrain": {"updates": 1000}, "train": {...overrides...}}
+//   ],
+//   "seeds": [0, 1, 2],
+//   "train": {"updates": 20000, "eval-every": 1000, "eval-episodes": 10},   // flags of `train`
+//   "pretrain_seed": 0,        // optional: one pre-training for all seeds (else per seed)
+//   "slurm": {"time": "48:00:00", "mem": "8G", "cpus": 2, "partition": "cpu"}  // optional
+// }
+// Every key of "generate", "pretrain" and "train" becomes a `--key value` flag (true -> `--key`).
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "runs.hpp"
+#include "synthrl/core/check.hpp"
+
+namespace synthrl::app {
+
+struct SweepStep {
+  std::vector<std::string> args;  // program arguments after `synthrl`
+};
+
+struct PretrainPlan {
+  std::string hash;
+  std::filesystem::path dir;           // <out>/_pretrain/<hash>
+  std::vector<SweepStep> steps;        // generate, pretrain
+  std::filesystem::path checkpoint() const { return dir / "run" / "checkpoint.h5"; }
+  std::filesystem::path done_marker() const { return dir / "DONE"; }
+};
+
+struct SweepCell {
+  std::size_t index = 0;
+  std::string dataset, variant;
+  std::int64_t seed = 0;
+  std::filesystem::path dir;
+  bool has_pretrain = false;
+  PretrainPlan pretrain;
+  SweepStep train;  // without --resume / --threads (added at run time)
+};
+
+struct SweepPlan {
+  std::string name, algorithm;
+  std::filesystem::path out;
+  nlohmann::json slurm;
+  std::vector<SweepCell> cells;
+};
+
+/// 64-bit FNV-1a of a string, as 16 hex digits.
+inline std::string fnv1a_hex(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+/// Appends `--key value` for every member of a flags object.
+inline void append_flags(std::vector<std::string>& args, const nlohmann::json& flags,
+                         const std::string& where) {
+  if (flags.is_null()) return;
+  if (!flags.is_object())
+    fail<InvalidArgument>("synthrl sweep", where, flags.dump(), "a JSON object of flags");
+  for (const auto& [k, v] : flags.items()) {
+    if (v.is_boolean()) {
+      if (v.get<bool>()) args.push_back("--" + k);
+    } else if (v.is_string()) {
+      args.push_back("--" + k);
+      args.push_back(v.get<std::string>());
+    } else if (v.is_number()) {
+      args.push_back("--" + k);
+      args.push_back(v.dump());
+    } else {
+      fail<InvalidArgument>("synthrl sweep", where + "." + k, v.dump(), "a string, number or boolean");
+    }
+  }
+}
+
+/// Path-safe label: letters, digits, '-', '_', '+', '.'; anything else becomes '_'.
+inline std::string safe_label(const std::string& s) {
+  std::string o = s;
+  for (char& c : o)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' || c == '.')) c = '_';
+  return o;
+}
+
+inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::string& out_override = {}) {
+  const nlohmann::json j = read_json_file(sweep_file);
+  const char* where = "synthrl sweep";
+  auto need = [&](const char* key) -> const nlohmann::json& {
+    if (!j.contains(key)) fail<InvalidArgument>(where, std::string("missing key \"") + key + "\" in " + sweep_file.string());
+    return j[key];
+  };
+  SweepPlan p;
+  p.algorithm = need("algorithm").get<std::string>();
+  if (p.algorithm != "cql" && p.algorithm != "dt")
+    fail<InvalidArgument>(where, "algorithm", p.algorithm, "cql or dt");
+  p.name = j.value("name", sweep_file.stem().string());
+  const auto base = std::filesystem::absolute(sweep_file).parent_path();
+  auto resolve = [&](const std::string& s) {
+    const std::filesystem::path q(s);
+    return q.is_absolute() ? q : base / q;
+  };
+  p.out = out_override.empty() ? resolve(j.value("out", std::string("runs"))) : std::filesystem::absolute(out_override);
+  p.slurm = j.value("slurm", nlohmann::json::object());
+  const auto& datasets = need("datasets");
+  const auto& variants = need("variants");
+  const auto& seeds = need("seeds");
+  if (!datasets.is_array() || datasets.empty()) fail<InvalidArgument>(where, "datasets", datasets.dump(), "a non-empty array");
+  if (!variants.is_array() || variants.empty()) fail<InvalidArgument>(where, "variants", variants.dump(), "a non-empty array");
+  if (!seeds.is_array() || seeds.empty()) fail<InvalidArgument>(where, "seeds", seeds.dump(), "a non-empty array of integers");
+  const nlohmann::json train = j.value("train", nlohmann::json::object());
+  const std::string kind = p.algorithm == "cql" ? "transitions" : "tokens";
+  const std::string pre_cmd = p.algorithm == "cql" ? "cql" : "gpt";
+
+  for (const auto& d : datasets) {
+    if (!d.contains("file") || !d.contains("env"))
+      fail<InvalidArgument>(where, "dataset entry", d.dump(), "an object with \"file\" and \"env\"");
+    const std::string env = d["env"].get<std::string>();
+    const std::string dname = d.value("name", std::filesystem::path(d["file"].get<std::string>()).stem().string());
+    const auto file = resolve(d["file"].get<std::string>());
+    for (const auto& v : variants) {
+      if (!v.contains("name")) fail<InvalidArgument>(where, "variant entry", v.dump(), "an object with \"name\"");
+      const std::string vname = v["name"].get<std::string>();
+      const bool pre = v.contains("generate") || v.contains("pretrain");
+      if (pre && !(v.contains("generate") && v.contains("pretrain")))
+        fail<InvalidArgument>(where, "variant " + vname, "only one of generate/pretrain", "both \"generate\" and \"pretrain\"");
+      for (const auto& s : seeds) {
+        if (!s.is_number_integer()) fail<InvalidArgument>(where, "seed", s.dump(), "an integer");
+        SweepCell c;
+        c.index = p.cells.size();
+        c.dataset = dname;
+        c.variant = vname;
+        c.seed = s.get<std::int64_t>();
+        c.dir = p.out / safe_label(dname) / safe_label(vname) / ("seed" + std::to_string(c.seed));
+        c.train.args = {"--quiet", "train", p.algorithm, "--dataset", file.string(), "--env", env};
+        if (pre) {
+          c.has_pretrain = true;
+          const std::int64_t pseed = j.contains("pretrain_seed") ? j["pretrain_seed"].get<std::int64_t>() : c.seed;
+          nlohmann::json key = {{"algorithm", p.algorithm}, {"generate", v["generate"]},
+                                {"pretrain", v["pretrain"]}, {"seed", pseed}};
+          if (p.algorithm == "cql") key["env"] = env;  // critics are sized to the task
+          c.pretrain.hash = fnv1a_hex(key.dump());
+          c.pretrain.dir = p.out / "_pretrain" / c.pretrain.hash;
+          const auto data = c.pretrain.dir / "data.h5";
+          SweepStep gen{{"--quiet", "generate", kind}};
+          append_flags(gen.args, v["generate"], "generate");
+          gen.args.insert(gen.args.end(), {"--out", data.string()});
+          SweepStep ptr{{"--quiet", "pretrain", pre_cmd, "--data", data.string()}};
+          if (p.algorithm == "cql") ptr.args.insert(ptr.args.end(), {"--env", env});
+          append_flags(ptr.args, v["pretrain"], "pretrain");
+          ptr.args.insert(ptr.args.end(), {"--seed", std::to_string(pseed), "--out", (c.pretrain.dir / "run").string()});
+          c.pretrain.steps = {gen, ptr};
+          c.train.args.insert(c.train.args.end(), {"--init", c.pretrain.checkpoint().string()});
+        }
+        nlohmann::json merged = train;
+        if (v.contains("train")) merged.merge_patch(v["train"]);
+        append_flags(c.train.args, merged, "train");
+        c.train.args.insert(c.train.args.end(), {"--seed", std::to_string(c.seed), "--out", c.dir.string()});
+        p.cells.push_back(std::move(c));
+      }
+    }
+  }
+  return p;
+}
+
+}  // namespace synthrl::app
