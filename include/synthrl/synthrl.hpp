@@ -9,3 +9,7 @@
 #include "synthrl/core/version.hpp"
 #include "synthrl/core/pcg64.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/core/mt19937.hpp"
+#include "synthrl/core/random_state.hpp"
+#include "synthrl/core/seed_sequence.hpp"
+#include "synthrl/core/generator.hpp"

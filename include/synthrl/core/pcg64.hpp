@@ -16,7 +16,7 @@ __extension__ using uint128 = unsigned __int128;
 class Pcg64 {
  public:
   static constexpr uint128 kMult =
-      (static_cast<uint128>(0x2360ED051FC65DA4ULL) << 64) | 0x4385DF649CCF645ULL;
+      (static_cast<uint128>(0x2360ED051FC65DA4ULL) << 64) | 0x4385DF649FCCF645ULL;
 
   /// numpy's `pcg64_set_seed`: state = 0, inc = (initinc << 1) | 1, step, state += initstate,
   /// step.

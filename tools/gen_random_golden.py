@@ -1,0 +1,160 @@
+#!/usr/bin/python3
+"""Golden values for the numpy-compatible generators (tests/random).
+
+Uses numpy's own RandomState, default_rng and SeedSequence and writes
+tests/data/random/golden.txt, one record per line:
+
+    <key> <count> <v0> <v1> ...
+
+Integers are decimal, doubles are Python repr (shortest round-trip form).
+Run with a Python whose numpy is 1.24 (the version the reference code used).
+"""
+import os
+import sys
+
+import numpy as np
+
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "random")
+SEEDS = [0, 42, 666, 1000, 2**32 - 1]
+lines = []
+
+
+def put(key, values):
+    vals = [repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v)) for v in values]
+    lines.append(f"{key} {len(vals)} " + " ".join(vals))
+
+
+def probs():
+    """Probability vectors shared by the choice and multinomial records."""
+    g = np.random.RandomState(12345)
+    u = g.rand(100)
+    soft = np.exp(u) / np.exp(u).sum()
+    zeros = g.rand(12)
+    zeros[[0, 3, 4, 11]] = 0.0
+    zeros /= zeros.sum()
+    skewed = np.array([0.7, 0.2, 0.05, 0.05])
+    near = soft * (1.0 + 3e-9)                      # sum(p) != 1 within choice's tolerance
+    short = np.full(10, 0.0999999)                  # sums to 0.999999: multinomial's last cell
+    return {"uniform100": np.full(100, 0.01), "soft100": soft, "zeros12": zeros,
+            "skewed4": skewed, "near100": near, "short10": short,
+            "single1": np.array([1.0]), "head1": np.array([1.0, 0.0, 0.0])}
+
+
+def legacy():
+    for s in SEEDS:
+        put(f"mt_raw_{s}", np.random.RandomState(s)._bit_generator.random_raw(640))
+        rs = np.random.RandomState(s)
+        put(f"rs_rand_{s}", rs.rand(40))
+        for high in [1, 2, 3, 7, 100, 1000, 2**31, 2**32 - 1, 2**32, 2**32 + 1, 2**40, 2**62]:
+            rs = np.random.RandomState(s)
+            put(f"rs_randint_{s}_{high}", rs.randint(high, size=25))
+        rs = np.random.RandomState(s)
+        put(f"rs_randint_scalar_{s}", [rs.randint(100) for _ in range(10)] + [rs.randint(2**40)])
+        rs = np.random.RandomState(s)
+        put(f"rs_perm_{s}", np.concatenate([rs.permutation(10), rs.permutation(300)]))
+        rs = np.random.RandomState(s)
+        x = np.arange(2**33, 2**33 + 57, dtype=np.int64)
+        rs.shuffle(x)
+        put(f"rs_shuffle_{s}", x)
+        rs = np.random.RandomState(s)
+        put(f"rs_normal_{s}", [rs.standard_normal() for _ in range(41)])
+        rs = np.random.RandomState(s)
+        put(f"rs_choice_nop_{s}", [rs.choice(1000) for _ in range(20)])
+        for name, p in probs().items():
+            if name in ("near100", "short10"):
+                continue
+            rs = np.random.RandomState(s)
+            put(f"rs_choice_{name}_{s}", [rs.choice(len(p), p=p) for _ in range(30)])
+        # float32 p from a float32 softmax, as the MDP generator passes it (tolerance sqrt(eps32)).
+        p32 = (np.exp(np.random.RandomState(7).rand(100)) /
+               np.exp(np.random.RandomState(7).rand(100)).sum()).astype(np.float32)
+        p32[0] += np.float32(1e-5)
+        rs = np.random.RandomState(s)
+        put(f"rs_choice_f32_{s}", [rs.choice(100, p=p32) for _ in range(30)])
+    put("rs_choice_f32_p", p32)
+    # The MDP start state: seed(1000) then randint(100).
+    np.random.seed(1000)
+    put("mdp_start_1000_100", [np.random.randint(100)])
+    # Lazy reseeding pattern: seed, a few draws, reseed.
+    vals = []
+    for s in range(200):
+        np.random.seed(888 * s + 777 * (s % 7))
+        vals.extend(np.random.rand(3))
+        np.random.seed(42 + 1000 * s + 333)
+        vals.append(np.random.choice(5, p=[0.1, 0.2, 0.3, 0.2, 0.2]))
+    put("rs_reseed_pattern", vals)
+
+
+def seed_sequences():
+    ints = [0, 1, 667, 2**32 - 1, 2**32, 2**32 + 1, 2**63 + 5, 2**64 - 1]
+    for e in ints:
+        ss = np.random.SeedSequence(e)
+        put(f"ss_int_{e}", list(ss.generate_state(9)) + list(ss.generate_state(4, np.uint64)))
+    arrays = {"667": [667], "5_3_1": [5, 3, 1], "1_3_5": [1, 3, 5], "big": [2**33, 7, 2**64 - 1],
+              "empty": [], "zeros6": [0] * 6, "ten": list(range(100, 110))}
+    for name, e in arrays.items():
+        ss = np.random.SeedSequence(e)
+        put(f"ss_arr_{name}", list(ss.generate_state(9)) + list(ss.generate_state(4, np.uint64)))
+        put(f"ss_pool_{name}", ss.pool)
+
+
+def generators():
+    seeds = SEEDS + [2**64 - 1]
+    for s in seeds:
+        put(f"pcg_raw_{s}", np.random.default_rng(s).bit_generator.random_raw(16))
+        put(f"gen_random_{s}", np.random.default_rng(s).random(30))
+    put("pcg_raw_arr_5_3_1", np.random.default_rng([5, 3, 1]).bit_generator.random_raw(16))
+    put("pcg_raw_arr_667", np.random.default_rng([667]).bit_generator.random_raw(16))
+    ranges = [(0, 1), (0, 2), (0, 100), (-7, 993), (0, 2**32 - 1), (0, 2**32), (0, 2**32 + 1),
+              (-5, 2**40), (0, 2**62 + 3), (-2**63, 2**63 - 1)]
+    for s in [0, 42, 666]:
+        for lo, hi in ranges:
+            g = np.random.default_rng(s)
+            put(f"gen_integers_{s}_{lo}_{hi}", g.integers(lo, hi, size=25))
+        # 32-bit draws are buffered in PCG64: interleave them with doubles.
+        g = np.random.default_rng(s)
+        mix = []
+        for _ in range(10):
+            mix.append(g.integers(0, 100))
+            mix.append(g.random())
+            mix.append(g.integers(0, 2**40))
+        put(f"gen_integers_mix_{s}", mix)
+        for name, p in probs().items():
+            if name != "short10":
+                g = np.random.default_rng(s)
+                put(f"gen_choice_{name}_{s}", g.choice(len(p), size=40, p=p))
+            g = np.random.default_rng(s)
+            put(f"gen_mn1_{name}_{s}", np.argmax(g.multinomial(1, p, size=40), axis=-1))
+        g = np.random.default_rng(s)
+        put(f"gen_choice_nop_{s}", g.choice(1000, size=20))
+        P = np.random.RandomState(99).rand(50, 7)
+        P[::5, 2] = 0.0
+        P /= P.sum(axis=1, keepdims=True)
+        g = np.random.default_rng(s)
+        put(f"gen_mn2d_{s}", np.argmax(g.multinomial(1, P), axis=-1))
+        g = np.random.default_rng(s)
+        put(f"gen_normal_{s}", g.standard_normal(400))
+        g = np.random.default_rng(s)
+        put(f"gen_normal_ls_{s}", [g.normal(3.0, 0.5) for _ in range(20)])
+    put("gen_mn2d_P", P.ravel())
+    for name, p in probs().items():
+        put(f"p_{name}", p)
+
+
+def main():
+    if not np.__version__.startswith("1.24"):
+        print(f"warning: numpy {np.__version__}, the golden values assume 1.24", file=sys.stderr)
+    legacy()
+    seed_sequences()
+    generators()
+    os.makedirs(OUT, exist_ok=True)
+    path = os.path.join(OUT, "golden.txt")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, path)
+    print(f"wrote {len(lines)} records to {os.path.normpath(path)}")
+
+
+if __name__ == "__main__":
+    main()
