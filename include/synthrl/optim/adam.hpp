@@ -83,6 +83,8 @@ enum class AdamRule { L2, DecoupledTorch, DecoupledHuggingFace };
 template <std::floating_point T>
 class AdamBase {
  public:
+  /// "Adam" or "AdamW" (recorded in checkpoints).
+  const std::string& kind() const { return cls_; }
   /// Current learning rate.
   double lr() const { return lr_; }
   /// Sets the learning rate used by the next `step()` (schedules call this every update).
