@@ -66,8 +66,12 @@ class Dropout {
   template <class F>
   void visit_params(F&&) {}
 
-  /// Mask of the last training forward (0 or 1/(1-p)).
+  /// Mask of the last training forward (0 or 1/(1-p)); valid when used_mask().
   const Mat<T>& mask() const { return mask_; }
+  /// Output of the last forward (N, C).
+  const Mat<T>& output() const { return y_; }
+  /// Whether the last forward applied a mask (training mode and p > 0).
+  bool used_mask() const { return used_mask_; }
 
  private:
   double p_ = 0.0;

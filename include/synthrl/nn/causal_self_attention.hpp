@@ -1,0 +1,229 @@
+#pragma once
+/// @file nn/causal_self_attention.hpp
+/// Multi-head causal self-attention with HF GPT-2 structure (arXiv:1706.03762; GPT-2):
+/// fused projection `c_attn` C -> 3C, output projection `c_proj` C -> C.
+///
+///   forward (x: (B*T, C), per sequence b and head h, D = C / H, scale = 1/sqrt(D)):
+///     qkv = c_attn(x)                                       (B*T, 3C)  [q | k | v]
+///     S_ij = scale q_i . k_j + pad_j      for j <= i        (T, T) per (b, h)
+///            pad_j = 0 if key_mask(b, j) = 1, else -inf (see "Masking" below)
+///     P_i  = softmax_j<=i S_ij,  P_ij = 0 for j > i           cache: P (B*H*T, T)
+///     Pd   = attn_dropout(P)                                  cache: its mask
+///     Y_h  = Pd V_h                                           (B*T, C) heads side by side
+///     out  = resid_dropout(c_proj(Y))                         (B*T, C)
+///   backward (dout):
+///     dY   = c_proj.backward(resid_dropout.backward(dout))
+///     dPd  = dY_h V_h^T;  dV_h = Pd^T dY_h                   (from Y_h = Pd V_h)
+///     dP   = attn_dropout.backward(dPd)
+///     dS_ij = P_ij (dP_ij - sum_k P_ik dP_ik)  for j <= i     (softmax; 0 above the diagonal)
+///     dQ_h = scale dS K_h;  dK_h = scale dS^T Q_h           (from S = scale Q K^T)
+///     dx   = c_attn.backward(dqkv)
+///
+/// Masking: future keys (j > i) are excluded exactly (probability 0, gradient 0), so outputs
+/// at position t never depend on tokens after t. HF GPT-2 adds -10000 to the scores of padded
+/// keys; in floating point that gives them probability 0 whenever the query also sees an
+/// unpadded key, and cancels (a uniform shift) when all its visible keys are padded. We compute
+/// exactly that without the large offset: padded keys are excluded (-inf) for queries that see
+/// a real key, and a fully padded query row takes a plain softmax over its past (padded) keys,
+/// so it stays finite and its gradients are accurate. HF also lets *future* unpadded keys into
+/// fully padded rows (its causal mask is a -10000 replacement, not an exclusion); those rows
+/// never influence unpadded positions, so outputs and gradients at unpadded positions agree
+/// with HF.
+
+#include <cmath>
+#include <concepts>
+#include <limits>
+
+#include "synthrl/core/check.hpp"
+#include "synthrl/core/rng.hpp"
+#include "synthrl/core/types.hpp"
+#include "synthrl/nn/dropout.hpp"
+#include "synthrl/nn/gpt_config.hpp"
+#include "synthrl/nn/init.hpp"
+#include "synthrl/nn/linear.hpp"
+#include "synthrl/nn/params.hpp"
+
+namespace synthrl {
+
+/// Causal multi-head self-attention. Parameters "c_attn.weight" (3C, C), "c_attn.bias" (1, 3C),
+/// "c_proj.weight" (C, C), "c_proj.bias" (1, C); weights are (out, in), i.e. the transpose of
+/// HF's Conv1D storage.
+/// @tparam T floating-point scalar (`std::floating_point`).
+template <std::floating_point T>
+class CausalSelfAttention {
+ public:
+  CausalSelfAttention() = default;
+  /// Zero-initialised weights (to be loaded).
+  explicit CausalSelfAttention(const GptConfig& cfg)
+      : C_(cfg.n_embd),
+        H_(cfg.n_head),
+        c_attn_(cfg.n_embd, 3 * cfg.n_embd),
+        c_proj_(cfg.n_embd, cfg.n_embd),
+        attn_drop_(cfg.attn_pdrop),
+        resid_drop_(cfg.resid_pdrop) {
+    cfg.validate("CausalSelfAttention::CausalSelfAttention");
+  }
+  /// GPT-2 init (see init.hpp) with cfg.n_layer scaling c_proj.
+  CausalSelfAttention(const GptConfig& cfg, Rng& rng) : CausalSelfAttention(cfg) {
+    init_gpt2(*this, cfg.n_layer, rng, cfg.initializer_range);
+  }
+
+  /// x: (B*T, C) -> (B*T, C), causal attention within each of the B sequences.
+  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x, Index B, Index L) {
+    return forward_impl(x, B, L, nullptr);
+  }
+  /// As above with key_mask (B, T): 1 = real token, 0 = padding.
+  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x, Index B, Index L, const TokenMat& key_mask) {
+    return forward_impl(x, B, L, &key_mask);
+  }
+
+  /// dout: (B*T, C) -> dx: (B*T, C). Adds into c_attn and c_proj gradients.
+  const Mat<T>& backward(Eigen::Ref<const Mat<T>> dout) {
+    require_forwarded("CausalSelfAttention::backward", att_);
+    check_shape("CausalSelfAttention::backward", "dout", dout, B_ * T_, C_);
+    const Mat<T>& dY = c_proj_.backward(resid_drop_.backward(dout));  // (B*T, C)
+    const Mat<T>& qkv = c_attn_.output();                            // (B*T, 3C)
+    const bool dropped = att_dropped_;
+    const Mat<T>& Pd = dropped ? attn_drop_.output() : att_;         // (B*H*T, T)
+    const Index L = T_, C = C_, D = C_ / H_;                         // L: sequence length
+    const T scale = T(1) / std::sqrt(static_cast<T>(D));
+    dqkv_.resize(B_ * L, 3 * C);
+    dP_.resize(L, L);
+    for (Index b = 0; b < B_; ++b)
+      for (Index h = 0; h < H_; ++h) {
+        const Index r0 = b * L, a0 = (b * H_ + h) * L;
+        const CStrided q(qkv.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
+        const CStrided k(qkv.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
+        const CStrided v(qkv.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
+        const CStrided dy(dY.data() + r0 * C + h * D, L, D, Stride(C));
+        Strided dq(dqkv_.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
+        Strided dk(dqkv_.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
+        Strided dv(dqkv_.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
+        const auto pd = Pd.middleRows(a0, L);
+        const auto p = att_.middleRows(a0, L);
+        dv.noalias() = pd.template triangularView<Eigen::Lower>().transpose() * dy;
+        dP_.noalias() = dy * v.transpose();  // dPd (T, T); only j <= i is used
+        for (Index i = 0; i < L; ++i) {
+          auto dpi = dP_.row(i).head(i + 1);
+          if (dropped) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
+          const auto pi = p.row(i).head(i + 1);
+          const T dot = pi.dot(dpi);
+          dpi.array() = scale * pi.array() * (dpi.array() - dot);
+          dP_.row(i).tail(L - i - 1).setZero();
+        }
+        dq.noalias() = dP_.template triangularView<Eigen::Lower>() * k;
+        dk.noalias() = dP_.template triangularView<Eigen::Lower>().transpose() * q;
+      }
+    return c_attn_.backward(dqkv_);
+  }
+
+  void zero_grad() {
+    c_attn_.zero_grad();
+    c_proj_.zero_grad();
+  }
+  template <class F>
+  void visit_params(F&& f) {
+    c_attn_.visit_params(prefixed(f, "c_attn."));
+    c_proj_.visit_params(prefixed(f, "c_proj."));
+  }
+
+  /// Dropout mode (see dropout.hpp): train(rng) borrows rng, eval() is deterministic.
+  void train(Rng& rng) {
+    attn_drop_.train(rng);
+    resid_drop_.train(rng);
+  }
+  void eval() {
+    attn_drop_.eval();
+    resid_drop_.eval();
+  }
+
+  Linear<T>& c_attn() { return c_attn_; }
+  Linear<T>& c_proj() { return c_proj_; }
+  /// Attention probabilities of the last forward, before dropout: (B*H*T, T), row
+  /// (b*H + h)*T + i holds query i of sequence b, head h.
+  const Mat<T>& probabilities() const { return att_; }
+
+ private:
+  using Stride = Eigen::OuterStride<>;
+  using Strided = Eigen::Map<Mat<T>, 0, Stride>;
+  using CStrided = Eigen::Map<const Mat<T>, 0, Stride>;
+
+  const Mat<T>& forward_impl(Eigen::Ref<const Mat<T>> x, Index B, Index L, const TokenMat* mask) {
+    constexpr const char* kWhere = "CausalSelfAttention::forward";
+    require(B >= 1, kWhere, "B", B, ">= 1");
+    require(L >= 1, kWhere, "T", L, ">= 1");
+    check_shape(kWhere, "x", x, B * L, C_);
+    if (mask) {
+      check_shape(kWhere, "key_mask", *mask, B, L);
+      for (Index i = 0; i < mask->size(); ++i)
+        if (mask->data()[i] != 0 && mask->data()[i] != 1)
+          fail<InvalidArgument>(kWhere, "key_mask entry", mask->data()[i], "0 or 1");
+    }
+    B_ = B;
+    T_ = L;
+    const Index C = C_, D = C_ / H_;
+    const T scale = T(1) / std::sqrt(static_cast<T>(D));
+    const Mat<T>& qkv = c_attn_.forward(x);  // (B*T, 3C)
+    att_.resize(B * H_ * L, L);
+    pad_.resize(L);
+    keep_.resize(L);
+    for (Index b = 0; b < B; ++b) {
+      // first_real: the first unpadded key. Queries i >= first_real see a real key, so padded
+      // keys get probability exactly 0 (what -10000 gives after exp underflow); queries
+      // i < first_real see only padded keys, where HF's uniform -10000 shift cancels.
+      Index first_real = 0;
+      if (mask)
+        while (first_real < L && (*mask)(b, first_real) == 0) ++first_real;
+      for (Index j = 0; j < L; ++j) {
+        const bool padded = mask && (*mask)(b, j) == 0;
+        pad_(j) = padded ? -std::numeric_limits<T>::infinity() : T(0);
+        keep_(j) = padded ? T(0) : T(1);
+      }
+      for (Index h = 0; h < H_; ++h) {
+        const Index r0 = b * L, a0 = (b * H_ + h) * L;
+        const CStrided q(qkv.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
+        const CStrided k(qkv.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
+        auto S = att_.middleRows(a0, L);  // (T, T)
+        S.noalias() = q * k.transpose();
+        for (Index i = 0; i < L; ++i) {
+          auto s = S.row(i).head(i + 1).array();
+          if (mask && i >= first_real) {
+            s = s * scale + pad_.head(i + 1).array();
+            const T mx = s.maxCoeff();
+            // Vectorised exp maps -inf to a tiny positive number; keep_ makes it exactly 0.
+            s = (s - mx).exp() * keep_.head(i + 1).array();
+          } else {
+            s *= scale;
+            const T mx = s.maxCoeff();
+            s = (s - mx).exp();
+          }
+          s /= s.sum();
+          S.row(i).tail(L - i - 1).setZero();
+        }
+      }
+    }
+    att_dropped_ = attn_drop_.active();
+    const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward(att_) : att_;  // (B*H*T, T)
+    Y_.resize(B * L, C);
+    for (Index b = 0; b < B; ++b)
+      for (Index h = 0; h < H_; ++h) {
+        const Index r0 = b * L, a0 = (b * H_ + h) * L;
+        const CStrided v(qkv.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
+        Strided y(Y_.data() + r0 * C + h * D, L, D, Stride(C));
+        y.noalias() = Pd.middleRows(a0, L).template triangularView<Eigen::Lower>() * v;
+      }
+    return resid_drop_.forward(c_proj_.forward(Y_));
+  }
+
+  Index C_ = 0, H_ = 1, B_ = 0, T_ = 0;
+  bool att_dropped_ = false;
+  Linear<T> c_attn_, c_proj_;
+  Dropout<T> attn_drop_, resid_drop_;
+  Mat<T> att_;   // (B*H*T, T) softmax probabilities (0 above the diagonal)
+  Mat<T> Y_;     // (B*T, C) attention output before c_proj
+  Mat<T> dqkv_;  // (B*T, 3C)
+  Mat<T> dP_;    // (T, T) scratch: dPd, then dS
+  RowVec<T> pad_, keep_;  // (1, T) key mask of one sequence: additive (0/-inf), factor (1/0)
+};
+
+}  // namespace synthrl
