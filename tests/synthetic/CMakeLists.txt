@@ -1,0 +1,1 @@
+synthrl_add_test(test_synthetic SOURCES test_tokens.cpp)
