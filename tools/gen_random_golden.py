@@ -9,6 +9,8 @@ tests/data/random/golden.txt, one record per line:
 Integers are decimal, doubles are Python repr (shortest round-trip form).
 Run with a Python whose numpy is 1.24 (the version the reference code used).
 """
+import glob
+import math
 import os
 import sys
 
@@ -137,8 +139,59 @@ def generators():
         g = np.random.default_rng(s)
         put(f"gen_normal_ls_{s}", [g.normal(3.0, 0.5) for _ in range(20)])
     put("gen_mn2d_P", P.ravel())
+    # A long stream (tail and wedge paths included) as a hash of its float64 bytes.
+    z = np.random.default_rng(7).standard_normal(200000)
+    put("gen_normal_long_7", [fnv1a64(z.astype("<f8").tobytes()), np.sum(np.abs(z) > 3.6541528853610088)])
     for name, p in probs().items():
         put(f"p_{name}", p)
+
+
+def fnv1a64(data):
+    h = 0xCBF29CE484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def ziggurat_tables():
+    """Fingerprints of numpy's compiled ziggurat tables ki/wi/fi (256 entries each).
+
+    The tables are not exposed to Python, so they are located in the compiled _generator
+    module: the windows of 256 8-byte words that agree, to 1e-9, with an approximate
+    Marsaglia-Tsang construction. Only FNV-1a hashes of their little-endian bytes are stored.
+    """
+    r, v = 3.6541528853610087963519472518, 0.0049286732339746519
+    f = lambda t: math.exp(-0.5 * t * t)
+    x = [0.0] * 256
+    x[255] = r
+    for i in range(254, 0, -1):
+        x[i] = math.sqrt(-2.0 * math.log(f(x[i + 1]) + v / x[i + 1]))
+    wi = np.array([v / f(r)] + x[1:]) / 2.0**52
+    fi = np.array([f(t) for t in x])
+    ki = np.array([r * f(r) / v * 2.0**52] + [x[i - 1] / x[i] * 2.0**52 for i in range(1, 256)])
+    so = glob.glob(os.path.join(os.path.dirname(np.random.__file__), "_generator*.so"))[0]
+    raw = open(so, "rb").read()
+    found = {}
+    for off in range(8):
+        n = (len(raw) - off) // 8
+        as_f = np.frombuffer(raw, dtype="<f8", count=n, offset=off)
+        as_u = np.frombuffer(raw, dtype="<u8", count=n, offset=off).astype(np.float64)
+        for name, approx, words in (("wi", wi, as_f), ("fi", fi, as_f), ("ki", ki, as_u)):
+            with np.errstate(all="ignore"):
+                hits = np.nonzero(np.abs(words - approx[2]) <= 1e-9 * abs(approx[2]))[0]
+            for h in hits:
+                k = h - 2
+                if k < 0 or k + 256 > n:
+                    continue
+                w = words[k:k + 256]
+                with np.errstate(all="ignore"):
+                    if np.all(np.abs(w - approx) <= 1e-9 * np.abs(approx)):
+                        found[name] = raw[off + 8 * k: off + 8 * k + 2048]
+    for name in ("ki", "wi", "fi"):
+        if name not in found:
+            sys.exit(f"ziggurat table {name} not found in {so}")
+        put(f"zig_fnv_{name}", [fnv1a64(found[name])])
+    put("zig_ki_head", np.frombuffer(found["ki"], dtype="<u8")[:4])
 
 
 def main():
@@ -147,6 +200,7 @@ def main():
     legacy()
     seed_sequences()
     generators()
+    ziggurat_tables()
     os.makedirs(OUT, exist_ok=True)
     path = os.path.join(OUT, "golden.txt")
     tmp = path + ".tmp"

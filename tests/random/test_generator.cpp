@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -165,4 +167,62 @@ TEST_CASE("Generator: bad input throws with a clear message", "[random][generato
   const double nan[2] = {std::numeric_limits<double>::quiet_NaN(), 0.5};
   CHECK_THROWS_AS(g.choice(2, nan, 1, out), std::invalid_argument);
   CHECK_THROWS_AS(g.multinomial1(nan, 2), std::invalid_argument);
+}
+
+namespace {
+template <class T>
+std::uint64_t fnv1a64(const std::array<T, 256>& table) {
+  std::uint64_t h = 0xCBF29CE484222325ull;
+  for (const T& v : table) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, 8);
+    for (int b = 0; b < 8; ++b) {  // little-endian bytes, as stored by numpy's module
+      h ^= (bits >> (8 * b)) & 0xffu;
+      h *= 0x100000001B3ull;
+    }
+  }
+  return h;
+}
+}  // namespace
+
+TEST_CASE("Ziggurat: every entry of the built tables equals numpy's", "[random][generator][ziggurat]") {
+  const auto& t = synthrl::np::detail::ziggurat_tables();
+  const auto head = golden::u64("zig_ki_head");
+  for (std::size_t i = 0; i < head.size(); ++i) CHECK(t.ki[i] == head[i]);
+  CHECK(fnv1a64(t.ki) == golden::u64("zig_fnv_ki").at(0));
+  CHECK(fnv1a64(t.wi) == golden::u64("zig_fnv_wi").at(0));
+  CHECK(fnv1a64(t.fi) == golden::u64("zig_fnv_fi").at(0));
+}
+
+TEST_CASE("Generator: standard_normal and normal equal numpy", "[random][generator][ziggurat]") {
+  for (const std::uint64_t s : {0ull, 42ull, 666ull}) {
+    const std::string ss = std::to_string(s);
+    Generator g(s);
+    std::vector<double> z;
+    for (int i = 0; i < 400; ++i) z.push_back(g.standard_normal());
+    CHECK(z == golden::f64("gen_normal_" + ss));
+    Generator h(s);
+    std::vector<double> n;
+    for (int i = 0; i < 20; ++i) n.push_back(h.normal(3.0, 0.5));
+    CHECK(n == golden::f64("gen_normal_ls_" + ss));
+  }
+}
+
+TEST_CASE("Generator: a long standard_normal stream (tail and wedges) equals numpy", "[random][generator][ziggurat]") {
+  const auto want = golden::u64("gen_normal_long_7");
+  Generator g(7);
+  std::uint64_t h = 0xCBF29CE484222325ull, tail = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double z = g.standard_normal();
+    tail += std::abs(z) > synthrl::np::detail::kZigguratR;
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &z, 8);
+    for (int b = 0; b < 8; ++b) {
+      h ^= (bits >> (8 * b)) & 0xffu;
+      h *= 0x100000001B3ull;
+    }
+  }
+  CHECK(tail == want.at(1));
+  CHECK(tail > 0);
+  CHECK(h == want.at(0));
 }
