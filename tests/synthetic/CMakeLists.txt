@@ -1,1 +1,1 @@
-synthrl_add_test(test_synthetic SOURCES test_tokens.cpp)
+synthrl_add_test(test_synthetic SOURCES test_tokens.cpp test_transitions.cpp)

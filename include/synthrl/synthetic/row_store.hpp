@@ -21,7 +21,7 @@
 
 namespace synthrl {
 
-/// Rows of `Entry` (V per row) for contexts of 1..n tokens in [0, V).
+/// Rows of `Entry` (V per row) for contexts of 1..n tokens in [0, R) (R = V unless given).
 /// @tparam Entry  trivially copyable row entry (double, AliasEntry, ...)
 /// @tparam Build  callable `void(const std::int32_t* ctx, Index k, Entry* row)`; must be safe
 ///                to call concurrently (it only reads shared state).
@@ -29,11 +29,14 @@ template <class Entry, class Build>
 class RowStore {
  public:
   RowStore(Index V, Index n, std::size_t budget_bytes, int threads, Build build)
-      : V_(V), n_(n), threads_(threads < 1 ? 1 : threads), build_(std::move(build)) {
+      : RowStore(V, V, n, budget_bytes, threads, std::move(build)) {}
+  /// Rows of length `V` for contexts of 1..n tokens in [0, range).
+  RowStore(Index V, Index range, Index n, std::size_t budget_bytes, int threads, Build build)
+      : V_(V), R_(range), n_(n), threads_(threads < 1 ? 1 : threads), build_(std::move(build)) {
     const double row_bytes = static_cast<double>(V) * sizeof(Entry);
     double contexts = 0, pw = 1;
     for (Index k = 1; k <= n && contexts < 1e18; ++k) {
-      pw *= static_cast<double>(V);
+      pw *= static_cast<double>(range);
       contexts += pw;
     }
     dense_ = contexts * row_bytes <= static_cast<double>(budget_bytes);
@@ -42,7 +45,7 @@ class RowStore {
       Index total = 0, p = 1;
       for (Index k = 1; k <= n; ++k) {
         offsets_[static_cast<std::size_t>(k)] = total;
-        p *= V;
+        p *= range;
         total += p;
       }
       rows_ = total;
@@ -120,7 +123,7 @@ class RowStore {
 
   Index dense_index(const std::int32_t* ctx, Index k) const {
     Index id = 0;
-    for (Index i = 0; i < k; ++i) id = id * V_ + ctx[i];
+    for (Index i = 0; i < k; ++i) id = id * R_ + ctx[i];
     return offsets_[static_cast<std::size_t>(k)] + id;
   }
 
@@ -132,8 +135,8 @@ class RowStore {
         while (k > 1 && r < offsets_[static_cast<std::size_t>(k)]) --k;
         Index id = r - offsets_[static_cast<std::size_t>(k)];
         for (Index i = k - 1; i >= 0; --i) {
-          ctx[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(id % V_);
-          id /= V_;
+          ctx[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(id % R_);
+          id /= R_;
         }
         build_(ctx.data(), k, data_.data() + r * V_);
       }
@@ -148,7 +151,7 @@ class RowStore {
     for (auto& th : pool) th.join();
   }
 
-  Index V_, n_;
+  Index V_, R_, n_;
   Index threads_;
   Build build_;
   bool dense_ = false;

@@ -1,0 +1,93 @@
+// Transition sources: the synthetic MDP, IID transitions, identity and mapping targets.
+#include <catch2/catch.hpp>
+
+#include <bit>
+#include <cmath>
+#include <sstream>
+
+#include "golden.hpp"
+#include "synthrl/synthetic/mdp.hpp"
+#include "synthrl/synthetic/softmax.hpp"
+
+using namespace synthrl;
+
+TEST_CASE("softmax_torch_f32: bit-identical to torch's float32 exp and softmax", "[synthetic][mdp]") {
+  int rows = 0, exps = 0;
+  for (const auto& b : golden::read("mdp.txt")) {
+    for (const auto& [key, rest] : b.lines) {
+      if (key == "softmax") {
+        std::istringstream is(rest);
+        Index n;
+        double tau;
+        std::uint32_t seed;
+        is >> n >> tau >> seed;
+        std::vector<double> u(static_cast<std::size_t>(n));
+        np::RandomState rs(seed);
+        rs.rand(u.data(), n);
+        std::vector<float> p(u.size());
+        softmax_torch_f32(u.data(), p.data(), n, tau);
+        INFO("n=" << n << " tau=" << tau << " seed=" << seed);
+        for (Index j = 0; j < n; ++j) {
+          std::uint32_t bits;
+          is >> bits;
+          REQUIRE(std::bit_cast<std::uint32_t>(p[static_cast<std::size_t>(j)]) == bits);
+        }
+        ++rows;
+      } else if (key == "exp") {
+        std::istringstream is(rest);
+        std::string pair;
+        while (is >> pair) {
+          const auto colon = pair.find(':');
+          const auto x = std::bit_cast<float>(static_cast<std::uint32_t>(std::stoul(pair.substr(0, colon))));
+          const auto want = static_cast<std::uint32_t>(std::stoul(pair.substr(colon + 1)));
+          INFO("x=" << x);
+          REQUIRE(std::bit_cast<std::uint32_t>(expf_sleef(x)) == want);
+          ++exps;
+        }
+      }
+    }
+  }
+  CHECK(rows == 24);
+  CHECK(exps == 2500);
+}
+
+TEST_CASE("SyntheticMdp: exact mode reproduces the reference generator", "[synthetic][mdp]") {
+  int cases = 0;
+  for (const auto& b : golden::read("mdp.txt")) {
+    if (b.kind != "mdp") continue;
+    MdpConfig c;
+    c.states = b.i("states");
+    c.actions = b.i("actions");
+    c.trajectories = b.i("trajectories");
+    c.length = b.i("length");
+    c.policy_temperature = b.d("policy_temperature");
+    c.transition_temperature = b.d("transition_temperature");
+    c.start = b.at("start") == "fixed" ? MdpStart::fixed : MdpStart::random;
+    c.threads = 1 + cases % 2;
+    INFO("S=" << c.states << " A=" << c.actions << " J=" << c.trajectories << " T=" << c.length
+              << " tau=" << c.policy_temperature << "/" << c.transition_temperature
+              << " start=" << b.at("start"));
+    SyntheticMdp<ExactSampling> mdp(c);
+    const auto N = static_cast<std::size_t>(mdp.size());
+    std::vector<std::int32_t> s(N), a(N), s2(N);
+    mdp.generate(0, c.trajectories, s, a, s2);
+    for (std::size_t r = 0; r < b.rows.size(); ++r) {
+      INFO("transition " << r);
+      REQUIRE(s[r] == b.rows[r][0]);
+      REQUIRE(a[r] == b.rows[r][1]);
+      REQUIRE(s2[r] == b.rows[r][2]);
+    }
+    std::uint64_t h = golden::kFnvOffset;
+    long long sum = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+      for (std::int32_t v : {s[i], a[i], s2[i]}) {
+        h = golden::fnv1a_update(h, v);
+        sum += v;
+      }
+    }
+    CHECK(sum == b.i("sum"));
+    CHECK(h == b.u("fnv"));
+    ++cases;
+  }
+  CHECK(cases == 14);
+}
