@@ -284,7 +284,7 @@ def dt_case(rng, name, tied, gpt_init):
     init = {k: v.detach().clone() for k, v in p.items()}
     eps = 1e-6 if tied else 1e-8
     wd = 1e-4
-    lrs = [2e-3, 3e-3]
+    lrs = [2e-3, 4e-3]  # = 6e-3 * min((k + 1) / 3, 1): LambdaLR warm-up over 3 updates
     # torch.optim.AdamW; with the pretrained model the timestep table (= the transformer's wpe) is
     # listed twice, so torch applies two updates per step to it (REFERENCE.md section 3 quirk).
     names = list(p.keys())

@@ -1,0 +1,163 @@
+#pragma once
+/// @file algo/dt/trainer.hpp
+/// One Decision Transformer update, as in the reference's `SequenceTrainer.train_step`
+/// (REFERENCE.md section 3):
+///   batch  = sampler(data, B, K, Rng(seed, stream = update))     fresh, seekable noise per update
+///   p      = model(batch)                                         (B*K, A)
+///   L      = loss(p, batch.actions, batch.mask)                   masked MSE by default
+///   grads  = dL/dθ;  clip to global norm 0.25;  lr_k = lr * schedule(k);  AdamW step
+///
+/// The optimiser is built by `make_dt_optimizer`: torch AdamW on every parameter (the
+/// reference's "LM parameter group" exemption never fires, REFERENCE.md section 3 QUIRK) and,
+/// when `double_update_timestep` is set, the timestep table listed twice so it receives two
+/// AdamW updates per step like the pre-trained `wpe` in the reference.
+
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "synthrl/algo/dt/batch.hpp"
+#include "synthrl/algo/dt/trajectories.hpp"
+#include "synthrl/core/check.hpp"
+#include "synthrl/core/rng.hpp"
+#include "synthrl/core/types.hpp"
+#include "synthrl/nn/losses.hpp"
+#include "synthrl/nn/params.hpp"
+#include "synthrl/optim/adam.hpp"
+#include "synthrl/optim/clip.hpp"
+#include "synthrl/optim/schedule.hpp"
+
+namespace synthrl {
+
+/// Numbers of DT fine-tuning (defaults: the paper's).
+struct DtTrainConfig {
+  Index batch = 64;
+  Index context = 20;                ///< K
+  double lr = 1e-4;
+  double weight_decay = 1e-4;
+  double eps = 1e-6;                 ///< 1e-6 with a pre-trained model, 1e-8 for the baseline
+  std::int64_t warmup = 5000;        ///< LambdaLR min((k+1)/W, 1)
+  double clip_norm = 0.25;
+  bool double_update_timestep = true;  ///< reference quirk for the pre-trained wpe
+  std::uint64_t seed = 0;
+
+  void validate(const char* where) const {
+    require(batch >= 1, where, "batch", batch, ">= 1");
+    require(context >= 1, where, "context", context, ">= 1");
+    check_positive(where, "lr", lr);
+    require(weight_decay >= 0, where, "weight_decay", weight_decay, ">= 0");
+    require(eps >= 0, where, "eps", eps, ">= 0");
+    require(warmup >= 1, where, "warmup", warmup, ">= 1");
+    check_positive(where, "clip_norm", clip_norm);
+  }
+};
+
+/// Masked action MSE: mean over unpadded positions x act_dim.
+struct MaskedActionMse {
+  template <std::floating_point T>
+  T operator()(const Mat<T>& pred, const Mat<T>& target, const Vec<T>& mask, Mat<T>& dpred) const {
+    return mse_loss<T>(pred, target, mask, dpred);
+  }
+};
+
+/// An action-loss policy: returns the mean loss and writes dL/dpred.
+template <class L, class T>
+concept DtActionLoss = requires(const L& l, const Mat<T>& p, const Vec<T>& m, Mat<T>& d) {
+  { l(p, p, m, d) } -> std::convertible_to<T>;
+};
+
+/// torch AdamW over every parameter of `model` (see file header).
+template <class Model, std::floating_point T = typename Model::Scalar>
+AdamW<T> make_dt_optimizer(Model& model, const DtTrainConfig& cfg) {
+  std::vector<ParamRef<T>> params = collect_params<T>(model);
+  if (cfg.double_update_timestep) {
+    for (std::size_t i = 0, n = params.size(); i < n; ++i)
+      if (params[i].name == "embed_timestep.weight") params.push_back(params[i]);
+  }
+  AdamWConfig oc;
+  oc.lr = cfg.lr;
+  oc.weight_decay = cfg.weight_decay;
+  oc.eps = cfg.eps;
+  oc.variant = AdamWVariant::Torch;
+  return AdamW<T>(std::move(params), oc);
+}
+
+/// Stream of the training Rng used for dropout masks (batches use stream = update index + 2^32).
+inline constexpr std::uint64_t kDtDropoutStream = 1;
+inline constexpr std::uint64_t kDtBatchStreamBase = std::uint64_t{1} << 32;
+
+/// Runs DT updates on a borrowed model and optimiser.
+/// @tparam Model a DecisionTransformer. @tparam Loss a `DtActionLoss`.
+/// @tparam Sampler a `DtWindowSampler`.
+template <class Model, class Loss = MaskedActionMse, class Sampler = LengthWeightedWindows>
+class DtTrainer {
+ public:
+  using T = typename Model::Scalar;
+  static_assert(DtActionLoss<Loss, T>);
+  static_assert(DtWindowSampler<Sampler, T>);
+
+  DtTrainer(Model& model, AdamW<T>& opt, DtTrainConfig cfg, Loss loss = {}, Sampler sampler = {})
+      : model_(model),
+        opt_(opt),
+        cfg_((cfg.validate("DtTrainer::DtTrainer"), cfg)),
+        loss_(loss),
+        sampler_(sampler),
+        schedule_(LrSchedule::warmup_constant(cfg.warmup)),
+        params_(collect_params<T>(model)),
+        dropout_rng_(cfg.seed, kDtDropoutStream) {}
+
+  /// One update (the `updates()`-th, 0-based) on a freshly sampled batch. Returns its loss.
+  T step(const DtTrajectories<T>& data) {
+    require(data.state_dim() == model_.config().state_dim, "DtTrainer::step", "state_dim",
+            data.state_dim(), model_.config().state_dim);
+    require(data.act_dim() == model_.config().act_dim, "DtTrainer::step", "act_dim",
+            data.act_dim(), model_.config().act_dim);
+    Rng batch_rng(cfg_.seed, kDtBatchStreamBase + static_cast<std::uint64_t>(opt_.steps()));
+    sampler_.sample(data, cfg_.batch, cfg_.context, batch_rng, batch_);
+    return step(batch_);
+  }
+
+  /// One update on a given batch. Returns its loss (before the update).
+  T step(const DtBatch<T>& batch) {
+    const std::int64_t k = opt_.steps();
+    model_.train(dropout_rng_);
+    model_.zero_grad();
+    const Mat<T>& pred = model_.forward(batch);
+    const T loss = loss_(pred, batch.actions, batch.mask, dpred_);
+    if (!std::isfinite(static_cast<double>(loss))) {
+      model_.eval();
+      fail<NumericalError>("DtTrainer::step", "loss at update " + std::to_string(k), loss,
+                           "a finite number");
+    }
+    model_.backward(dpred_);
+    last_grad_norm_ = clip_grad_norm(params_, cfg_.clip_norm);
+    apply_schedule(opt_, schedule_, cfg_.lr, k);
+    opt_.step();
+    model_.eval();
+    return loss;
+  }
+
+  /// Updates done so far.
+  std::int64_t updates() const { return opt_.steps(); }
+  T last_grad_norm() const { return last_grad_norm_; }
+  const DtTrainConfig& config() const { return cfg_; }
+  Rng& dropout_rng() { return dropout_rng_; }
+  const DtBatch<T>& last_batch() const { return batch_; }
+
+ private:
+  Model& model_;
+  AdamW<T>& opt_;
+  DtTrainConfig cfg_;
+  [[no_unique_address]] Loss loss_;
+  [[no_unique_address]] Sampler sampler_;
+  LrSchedule schedule_;
+  std::vector<ParamRef<T>> params_;  // de-duplicated list for clipping
+  Rng dropout_rng_;
+  DtBatch<T> batch_;
+  Mat<T> dpred_;  // (B*K, A)
+  T last_grad_norm_ = 0;
+};
+
+}  // namespace synthrl

@@ -1,0 +1,1 @@
+synthrl_add_test(test_dt_oracle SOURCES test_dt_oracle.cpp LABELS dt)
