@@ -17,36 +17,31 @@
 #include <array>
 #include <cstdint>
 #include <span>
-#include <vector>
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
 
 namespace synthrl::np {
 
-/// numpy.random.SeedSequence without spawn keys (pool size 4).
+/// numpy.random.SeedSequence without spawn keys (pool size 4). Construction allocates nothing.
 class SeedSequence {
  public:
   static constexpr int kPoolSize = 4;
 
   /// Entropy from one non-negative integer (`SeedSequence(entropy)`).
   explicit SeedSequence(std::uint64_t entropy) {
-    append_int(entropy);
-    mix_entropy();
+    const std::uint64_t e[1] = {entropy};
+    mix_entropy(IntLimbs{std::span<const std::uint64_t>(e)});
   }
 
   /// Entropy from an integer array (`SeedSequence([e0, e1, ...])`); order matters. Each element
   /// contributes one word, or two if it is >= 2^32. An empty array is allowed (numpy too).
-  explicit SeedSequence(std::span<const std::uint64_t> entropy) {
-    for (const std::uint64_t e : entropy) append_int(e);
-    mix_entropy();
-  }
+  explicit SeedSequence(std::span<const std::uint64_t> entropy) { mix_entropy(IntLimbs{entropy}); }
 
   /// Entropy given directly as 32-bit words (numpy: a `uint32` ndarray is taken as is).
   static SeedSequence from_words(std::span<const std::uint32_t> words) {
     SeedSequence ss;
-    ss.words_.assign(words.begin(), words.end());
-    ss.mix_entropy();
+    ss.mix_entropy(Words{words});
     return ss;
   }
 
@@ -70,8 +65,6 @@ class SeedSequence {
 
   /// The mixed pool (`SeedSequence.pool`).
   const std::array<std::uint32_t, kPoolSize>& pool() const { return pool_; }
-  /// The assembled entropy words.
-  const std::vector<std::uint32_t>& entropy_words() const { return words_; }
 
  private:
   SeedSequence() = default;
@@ -91,10 +84,34 @@ class SeedSequence {
     return v;
   }
 
-  void append_int(std::uint64_t e) {
-    words_.push_back(static_cast<std::uint32_t>(e));
-    if (e >> 32) words_.push_back(static_cast<std::uint32_t>(e >> 32));
-  }
+  /// Entropy words of an integer array, streamed: each integer's 32-bit limbs, low first.
+  struct IntLimbs {
+    std::span<const std::uint64_t> ints;
+    std::size_t i = 0;
+    bool high = false;
+    bool next(std::uint32_t& w) {
+      if (i >= ints.size()) return false;
+      const std::uint64_t e = ints[i];
+      w = static_cast<std::uint32_t>(high ? e >> 32 : e);
+      if (!high && (e >> 32) != 0) {
+        high = true;
+      } else {
+        high = false;
+        ++i;
+      }
+      return true;
+    }
+  };
+  /// Entropy given as 32-bit words.
+  struct Words {
+    std::span<const std::uint32_t> words;
+    std::size_t i = 0;
+    bool next(std::uint32_t& w) {
+      if (i >= words.size()) return false;
+      w = words[i++];
+      return true;
+    }
+  };
 
   static std::uint32_t hashmix(std::uint32_t v, std::uint32_t& h) {
     v ^= h;
@@ -110,19 +127,22 @@ class SeedSequence {
     return r;
   }
 
-  void mix_entropy() {
+  template <class Source>
+  void mix_entropy(Source src) {
     std::uint32_t h = 0x43b0d7e5u;
-    for (std::size_t i = 0; i < kPoolSize; ++i)
-      pool_[i] = hashmix(i < words_.size() ? words_[i] : 0u, h);
-    for (std::size_t src = 0; src < kPoolSize; ++src)
-      for (std::size_t dst = 0; dst < kPoolSize; ++dst)
-        if (src != dst) pool_[dst] = mix(pool_[dst], hashmix(pool_[src], h));
-    for (std::size_t src = kPoolSize; src < words_.size(); ++src)
-      for (std::size_t dst = 0; dst < kPoolSize; ++dst)
-        pool_[dst] = mix(pool_[dst], hashmix(words_[src], h));
+    for (std::size_t i = 0; i < kPoolSize; ++i) {
+      std::uint32_t w = 0;
+      if (!src.next(w)) w = 0;  // pool larger than the entropy: keep hashing zeros
+      pool_[i] = hashmix(w, h);
+    }
+    for (std::size_t s = 0; s < kPoolSize; ++s)
+      for (std::size_t d = 0; d < kPoolSize; ++d)
+        if (s != d) pool_[d] = mix(pool_[d], hashmix(pool_[s], h));
+    std::uint32_t w = 0;
+    while (src.next(w))  // words beyond the pool mix into every pool word
+      for (std::size_t d = 0; d < kPoolSize; ++d) pool_[d] = mix(pool_[d], hashmix(w, h));
   }
 
-  std::vector<std::uint32_t> words_;          // assembled entropy, 32-bit limbs
   std::array<std::uint32_t, kPoolSize> pool_{};  // (4,) mixed pool
 };
 
