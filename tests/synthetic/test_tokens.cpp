@@ -93,3 +93,43 @@ TEST_CASE("MarkovChain: rows and the initial distribution match numpy's softmax"
             Approx(p0[static_cast<std::size_t>(j)]).epsilon(1e-14));
   }
 }
+
+#include "synthrl/synthetic/iid_tokens.hpp"
+#include "synthrl/synthetic/token_tasks.hpp"
+
+TEST_CASE("IidTokens: exact mode reproduces numpy's multinomial argmax", "[synthetic][iid]") {
+  int cases = 0;
+  for (const auto& b : golden::read("iid.txt")) {
+    if (b.kind != "iid") continue;
+    IidTokensConfig c;
+    c.states = b.i("states");
+    c.streams = b.i("streams");
+    c.batch = b.i("batch");
+    c.length = b.i("length");
+    c.seed = b.u("seed");
+    c.threads = 1 + cases % 2;
+    if (b.at("distribution") == "softmax") {
+      c.distribution = IidDistribution::softmax;
+      c.temperature = b.d("temperature");
+    }
+    INFO("V=" << c.states << " W=" << c.streams << " " << b.at("distribution"));
+    IidTokens<ExactSampling> g(c);
+    check_golden(run_iterations(g, b.i("first_iteration"), b.i("iterations"), c.batch, c.length), b);
+    ++cases;
+  }
+  CHECK(cases == 9);
+}
+
+TEST_CASE("MappingTask: the map is numpy's seeded permutation prefix", "[synthetic][iid]") {
+  int cases = 0;
+  for (const auto& b : golden::read("iid.txt")) {
+    if (b.kind != "mapping") continue;
+    const auto want = golden::numbers<std::int64_t>(b.at("map"));
+    const auto m = make_token_map(b.i("states"), b.i("target_states"),
+                                  static_cast<std::uint32_t>(b.u("seed")));
+    REQUIRE(m.size() == want.size());
+    for (std::size_t i = 0; i < m.size(); ++i) CHECK(m[i] == want[i]);
+    ++cases;
+  }
+  CHECK(cases == 3);
+}

@@ -91,3 +91,61 @@ TEST_CASE("SyntheticMdp: exact mode reproduces the reference generator", "[synth
   }
   CHECK(cases == 14);
 }
+
+#include "synthrl/synthetic/transitions.hpp"
+
+TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws", "[synthetic][iid]") {
+  int n_iid = 0, n_tab = 0, n_map = 0;
+  for (const auto& b : golden::read("mdp.txt")) {
+    if (b.kind == "iid_transitions") {
+      IidTransitionsConfig c;
+      c.states = b.i("states");
+      c.actions = b.i("actions");
+      c.count = b.i("count");
+      c.seed = static_cast<std::uint32_t>(b.u("seed"));
+      IidTransitions<ExactSampling> g(c);
+      std::uint64_t h = golden::kFnvOffset;
+      long long sum = 0;
+      for (Index i = 0; i < c.count; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        for (std::int32_t v : {g.states()[k], g.actions()[k], g.next_states()[k]}) {
+          h = golden::fnv1a_update(h, v);
+          sum += v;
+        }
+      }
+      for (std::size_t r = 0; r < b.rows.size(); ++r) {
+        CHECK(g.states()[r] == b.rows[r][0]);
+        CHECK(g.actions()[r] == b.rows[r][1]);
+        CHECK(g.next_states()[r] == b.rows[r][2]);
+      }
+      CHECK(sum == b.i("sum"));
+      CHECK(h == b.u("fnv"));
+      ++n_iid;
+    } else if (b.kind == "tables") {
+      IndexTables t(b.i("states"), b.i("actions"), b.i("state_dim"), b.i("action_dim"),
+                    static_cast<std::uint32_t>(b.u("seed")));
+      for (const auto& [key, rest] : b.lines) {
+        if (key != "state_row" && key != "action_row") continue;
+        const auto v = golden::numbers<std::uint64_t>(rest);
+        const Mat<float>& m = key == "state_row" ? t.states() : t.actions();
+        const auto row = static_cast<Index>(v[0]);
+        REQUIRE(static_cast<Index>(v.size()) == m.cols() + 1);
+        for (Index j = 0; j < m.cols(); ++j)
+          CHECK(std::bit_cast<std::uint32_t>(m(row, j)) == v[static_cast<std::size_t>(j) + 1]);
+      }
+      CHECK(t.states().cast<double>().sum() == Approx(b.d("state_sum")).epsilon(1e-12));
+      CHECK(t.actions().cast<double>().sum() == Approx(b.d("action_sum")).epsilon(1e-12));
+      ++n_tab;
+    } else if (b.kind == "pair_mapping") {
+      const auto want = golden::numbers<std::int64_t>(b.at("map"));
+      const auto m = make_pair_map(b.i("states"), b.i("actions"),
+                                   static_cast<std::uint32_t>(b.u("seed")));
+      REQUIRE(m.size() == want.size());
+      for (std::size_t i = 0; i < m.size(); ++i) CHECK(m[i] == want[i]);
+      ++n_map;
+    }
+  }
+  CHECK(n_iid == 2);
+  CHECK(n_tab == 3);
+  CHECK(n_map == 1);
+}
