@@ -122,3 +122,16 @@ static void BM_Generator_StandardNormal(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_Generator_StandardNormal);
+
+// The same row with the precomputed table (no exp/log per category).
+static void BM_Generator_Multinomial1TableRow(benchmark::State& state) {
+  const int V = static_cast<int>(state.range(0));
+  std::vector<double> p(static_cast<std::size_t>(V), 1.0 / V);  // (V,)
+  const synthrl::np::Multinomial1Table table(p.data(), V);
+  Generator g(5);
+  std::int64_t acc = 0;
+  for (auto _ : state) acc += g.multinomial1(table);
+  benchmark::DoNotOptimize(acc);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Generator_Multinomial1TableRow)->Arg(100);

@@ -130,6 +130,12 @@ TEST_CASE("Generator: choice and multinomial(1, p) equal numpy", "[random][gener
       std::vector<std::int64_t> m;
       for (int i = 0; i < 40; ++i) m.push_back(g.multinomial1(p.data(), k));
       CHECK(m == golden::i64(std::string("gen_mn1_") + name + "_" + ss));
+      // The precomputed table gives the same draws.
+      const synthrl::np::Multinomial1Table table(p.data(), k);
+      Generator t(s);
+      std::vector<std::int64_t> mt(40);
+      t.multinomial1(table, 40, mt.data());
+      CHECK(mt == m);
     }
     Generator g(s);
     std::vector<std::int64_t> v(20);
@@ -141,6 +147,28 @@ TEST_CASE("Generator: choice and multinomial(1, p) equal numpy", "[random][gener
     h.multinomial1(P.data(), 50, 7, rows.data());
     CHECK(rows == golden::i64("gen_mn2d_" + ss));
   }
+}
+
+TEST_CASE("Multinomial1Table: equals the direct sampler on random rows", "[random][generator]") {
+  Generator pg(11);
+  std::uint64_t diff = 0;
+  for (int row = 0; row < 200; ++row) {
+    const Index k = 2 + row % 60;
+    std::vector<double> p(static_cast<std::size_t>(k));  // (k,) random, some zeros, some skew
+    double sum = 0;
+    for (auto& v : p) {
+      const double u = pg.random();
+      v = u < 0.15 ? 0.0 : (row % 3 == 0 ? u * u * u * u : u);
+      sum += v;
+    }
+    if (sum == 0) p[0] = sum = 1.0;
+    for (auto& v : p) v /= sum;
+    const synthrl::np::Multinomial1Table table(p.data(), k);
+    Generator a(static_cast<std::uint64_t>(row)), b(static_cast<std::uint64_t>(row));
+    for (int i = 0; i < 50; ++i) diff += a.multinomial1(p.data(), k) != b.multinomial1(table);
+    diff += a.random() != b.random();  // same number of doubles consumed
+  }
+  CHECK(diff == 0);
 }
 
 TEST_CASE("Generator: bad input throws with a clear message", "[random][generator][errors]") {
@@ -162,6 +190,7 @@ TEST_CASE("Generator: bad input throws with a clear message", "[random][generato
   CHECK(rows[0] == -1);                    // all rows are checked before any draw
   CHECK(a.random() == b.random());         // and nothing was consumed
   CHECK_THROWS_AS(g.multinomial1(p, 0), std::invalid_argument);
+  CHECK_THROWS_WITH(synthrl::np::Multinomial1Table(q, 3), Catch::Contains("Multinomial1Table"));
   CHECK_THROWS_AS(g.normal(0.0, -1.0), std::invalid_argument);
   CHECK_THROWS_AS(g.choice(0, nullptr, 3, out), std::invalid_argument);
   const double nan[2] = {std::numeric_limits<double>::quiet_NaN(), 0.5};

@@ -13,12 +13,14 @@
 ///                   X = 1 iff U > q' := exp(log(1 - p')) (one double U; a second U only if
 ///                   U - q' > p' q' / (1 - p'), a rejection from the bound X <= 1); for
 ///                   p' > 0.5 it is 1 - the same sampler at 1 - p'. p' == 0 draws nothing.
+///                   `Multinomial1Table` precomputes q', p' q' / (1 - p') per category.
 ///   normal(m, s)    = m + s * standard_normal(), 256-layer ziggurat (core/detail/ziggurat.hpp)
 
 #include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/detail/np_common.hpp"
@@ -28,6 +30,65 @@
 #include "synthrl/core/types.hpp"
 
 namespace synthrl::np {
+
+namespace detail {
+/// One category of multinomial(1, p): numpy's n = 1 binomial inversion at p' = p_j / remaining.
+struct Binomial1Step {
+  double qn = 1.0;    // exp(log(1 - pp)): X = 0 iff U <= qn
+  double px = 0.0;    // pp qn / (1 - pp): after U -= qn, X = 1 iff U <= px, else redraw
+  bool flip = false;  // p' > 0.5: numpy samples 1 - X at pp = 1 - p'
+  bool skip = false;  // p' == 0: numpy returns 0 without a draw
+
+  static Binomial1Step make(double p) {
+    Binomial1Step s;
+    if (p == 0.0) {
+      s.skip = true;
+      return s;
+    }
+    s.flip = !(p <= 0.5);
+    const double pp = s.flip ? 1.0 - p : p;
+    const double q = 1.0 - pp;
+    s.qn = std::exp(std::log(q));  // exp(n log q), n = 1
+    s.px = (pp * s.qn) / q;        // ((n - X + 1) p px) / (X q) at X = 1
+    return s;
+  }
+
+  /// True on a success (the category receives the single trial).
+  template <class G>
+  bool draw(G& g) const {
+    if (skip) return false;
+    int X;
+    for (;;) {
+      double U = g.next_double();
+      if (!(U > qn)) {
+        X = 0;
+        break;
+      }
+      U -= qn;
+      if (!(U > px)) {
+        X = 1;
+        break;
+      }
+      // X = 2 exceeds the bound min(n, np + 10 sqrt(npq + 1)) = 1: restart with a fresh U.
+    }
+    return flip ? X == 0 : X == 1;
+  }
+};
+}  // namespace detail
+
+/// multinomial(1, p) for a fixed p, precomputed: the binomial constants of every category.
+/// Draws equal `Generator::multinomial1(p, k)` exactly, without the exp/log per category.
+class Multinomial1Table {
+ public:
+  /// Checks p as numpy does (entries in [0, 1], sum(p[:-1]) <= 1 + 1e-12). p: (k,)
+  Multinomial1Table(const double* p, Index k);
+  Index categories() const { return k_; }
+
+ private:
+  friend class Generator;
+  Index k_ = 0;
+  std::vector<detail::Binomial1Step> steps_;  // (k-1,)
+};
 
 /// numpy.random.Generator(PCG64(seed)), i.e. `default_rng(seed)`.
 class Generator {
@@ -113,6 +174,32 @@ class Generator {
     for (Index r = 0; r < rows; ++r) out[r] = static_cast<std::int64_t>(multinomial1_unchecked(P + r * k, k));
   }
 
+  /// multinomial(1, p) with a precomputed table: index of the 1.
+  Index multinomial1(const Multinomial1Table& t) {
+    for (Index j = 0; j + 1 < t.k_; ++j)
+      if (t.steps_[static_cast<std::size_t>(j)].draw(gen_)) return j;
+    return t.k_ - 1;
+  }
+
+  /// `Generator.multinomial(1, p, size=n)`: n draws with the same p, argmax of each. out: (n,)
+  void multinomial1(const Multinomial1Table& t, Index n, std::int64_t* out) {
+    check_out("Generator::multinomial1", out, n);
+    for (Index i = 0; i < n; ++i) out[i] = static_cast<std::int64_t>(multinomial1(t));
+  }
+
+  /// numpy's multinomial checks: k >= 1, 0 <= p_j <= 1 (no NaN), kahan_sum(p[:-1]) <= 1 + 1e-12.
+  /// `row` (>= 0) is named in the message.
+  static void check_multinomial_row(const char* where, const double* p, Index k, Index row) {
+    const std::string at = row < 0 ? std::string() : " of row " + std::to_string(row);
+    require(k >= 1, where, "categories k", k, ">= 1");
+    require(p != nullptr, where, "p", "null", "k probabilities");
+    for (Index j = 0; j < k; ++j)
+      if (!(p[j] >= 0.0 && p[j] <= 1.0))
+        fail<InvalidArgument>(where, "pvals[" + std::to_string(j) + "]" + at, p[j], "in [0, 1]");
+    const double s = detail::kahan_sum(p, k - 1);
+    if (s > 1.0 + 1e-12) fail<InvalidArgument>(where, "sum(pvals[:-1])" + at, s, "<= 1 + 1e-12");
+  }
+
   /// `Generator.standard_normal()`: numpy's 256-layer ziggurat.
   double standard_normal() { return detail::ziggurat_normal(gen_); }
 
@@ -141,49 +228,26 @@ class Generator {
     return static_cast<std::int64_t>(static_cast<std::uint64_t>(low) + detail::bounded_lemire(gen_, rng));
   }
 
-  /// numpy's multinomial checks: k >= 1, 0 <= p_j <= 1 (no NaN), kahan_sum(p[:-1]) <= 1 + 1e-12.
-  static void check_multinomial_row(const char* where, const double* p, Index k, Index row) {
-    const std::string at = row < 0 ? std::string() : " of row " + std::to_string(row);
-    require(k >= 1, where, "categories k", k, ">= 1");
-    require(p != nullptr, where, "p", "null", "k probabilities");
-    for (Index j = 0; j < k; ++j)
-      if (!(p[j] >= 0.0 && p[j] <= 1.0))
-        fail<InvalidArgument>(where, "pvals[" + std::to_string(j) + "]" + at, p[j], "in [0, 1]");
-    const double s = detail::kahan_sum(p, k - 1);
-    if (s > 1.0 + 1e-12) fail<InvalidArgument>(where, "sum(pvals[:-1])" + at, s, "<= 1 + 1e-12");
-  }
-
   Index multinomial1_unchecked(const double* p, Index k) {
     double remaining = 1.0;
     for (Index j = 0; j + 1 < k; ++j) {
-      if (binomial1(p[j] / remaining)) return j;
+      if (detail::Binomial1Step::make(p[j] / remaining).draw(gen_)) return j;
       remaining -= p[j];
     }
     return k - 1;
   }
 
-  /// numpy `random_binomial(p, n = 1)`: true on a success.
-  bool binomial1(double p) {
-    if (p == 0.0) return false;
-    if (p <= 0.5) return inversion1(p) == 1;
-    return inversion1(1.0 - p) == 0;  // n - inversion(n, q) with q = 1 - p
-  }
-
-  /// numpy `random_binomial_inversion` for n = 1: bound = min(1, np + 10 sqrt(np q + 1)) = 1.
-  int inversion1(double p) {
-    const double q = 1.0 - p;
-    const double qn = std::exp(std::log(q));  // exp(n log q), n = 1
-    for (;;) {
-      double U = gen_.next_double();
-      if (!(U > qn)) return 0;
-      U -= qn;
-      const double px = (p * qn) / q;  // ((n - X + 1) p px) / (X q), X = 1
-      if (!(U > px)) return 1;
-      // X = 2 exceeds the bound: numpy restarts with a fresh U.
-    }
-  }
-
   Pcg64 gen_;
 };
+
+inline Multinomial1Table::Multinomial1Table(const double* p, Index k) : k_(k) {
+  Generator::check_multinomial_row("Multinomial1Table::Multinomial1Table", p, k, -1);
+  steps_.reserve(static_cast<std::size_t>(k - 1));
+  double remaining = 1.0;
+  for (Index j = 0; j + 1 < k; ++j) {
+    steps_.push_back(detail::Binomial1Step::make(p[j] / remaining));
+    remaining -= p[j];
+  }
+}
 
 }  // namespace synthrl::np
