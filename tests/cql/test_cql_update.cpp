@@ -81,7 +81,7 @@ double rel_err(const A& a, const Mat<double>& b, double atol = 1e-12) {
 }
 
 template <class T>
-void run_oracle(int threads, double tol, double atol) {
+void run_oracle(int threads, double tol, double atol, double grad_tol) {
   const cqltest::OracleFile f(kOracle);
   Rng rng(0);
   CqlLearner<T> L(oracle_config(f, threads), rng);
@@ -109,7 +109,7 @@ void run_oracle(int threads, double tol, double atol) {
         m.visit_params([&](std::string_view name, auto&, auto& grad) {
           const std::string key = "grad0." + param_key(mod, name);
           INFO(key);
-          CHECK(rel_err(grad, f.get(key), atol) < tol);
+          CHECK(rel_err(grad, f.get(key), atol) < grad_tol);
         });
       });
     }
@@ -127,9 +127,172 @@ void run_oracle(int threads, double tol, double atol) {
 }  // namespace
 
 TEST_CASE("CqlLearner: three updates match the PyTorch oracle (double)", "[cql][oracle]") {
-  run_oracle<double>(2, 1e-9, 1e-12);
+  run_oracle<double>(2, 1e-9, 1e-12, 1e-9);
 }
 
 TEST_CASE("CqlLearner: three updates match the PyTorch oracle (float, one lane)", "[cql][oracle]") {
-  run_oracle<float>(1, 1e-4, 2e-3);
+  // float: parameters to 1e-4; gradients to 1e-3 (one bias gradient is a 1e-3 sum of O(5) terms).
+  run_oracle<float>(1, 1e-4, 1e-4, 1e-3);
+}
+
+namespace {
+
+struct FdSetup {
+  CqlConfig cfg;
+  CqlBatch<double> b;
+  CqlNoise<double> nz;
+  FdSetup() {
+    cfg.obs_dim = 3;
+    cfg.act_dim = 2;
+    cfg.critic_hidden = {8, 7};
+    cfg.actor_hidden = {6, 8};
+    cfg.batch = 5;
+    cfg.cql_n_actions = 2;
+    cfg.threads = 1;
+    Rng rng(7);
+    b.resize(cfg.batch, cfg.obs_dim, cfg.act_dim);
+    rng.fill_normal(b.obs, 0.0, 1.0);
+    rng.fill_normal(b.next_obs, 0.0, 1.0);
+    rng.fill_uniform(b.act, -0.999, 0.999);
+    for (Index i = 0; i < cfg.batch; ++i) {
+      b.rew(i) = rng.normal();
+      b.done(i) = i % 3 == 0 ? 1.0 : 0.0;
+    }
+    nz.resize(cfg.batch, cfg.act_dim, cfg.cql_n_actions);
+    nz.draw(rng);
+  }
+};
+
+// Larger-than-default weights so Q values and log-std are far from trivial.
+template <class L>
+void scramble(L& learner, std::uint64_t seed) {
+  Rng rng(seed);
+  learner.visit_modules([&](std::string_view, auto& m) {
+    m.visit_params([&](std::string_view, auto& value, auto&) {
+      for (Index i = 0; i < value.size(); ++i) value.data()[i] = rng.normal(0.0, 0.6);
+    });
+  });
+}
+
+// Max relative error of the analytical gradient of `loss` with respect to the parameters of
+// the modules accepted by `which`, by central differences.
+template <class Learner, class Which, class Loss>
+double fd_check(Learner& L, FdSetup& s, Which which, Loss loss, int* checked) {
+  L.compute_gradients(s.b, s.nz);
+  std::vector<std::pair<double*, double>> coords;  // (parameter entry, analytical gradient)
+  L.visit_modules([&](std::string_view mod, auto& m) {
+    if (!which(mod)) return;
+    m.visit_params([&](std::string_view, auto& value, auto& grad) {
+      for (Index i = 0; i < value.size(); ++i) coords.emplace_back(value.data() + i, grad.data()[i]);
+    });
+  });
+  const double h = 1e-6;
+  double worst = 0;
+  for (auto& [p, ana] : coords) {
+    const double keep = *p;
+    *p = keep + h;
+    const double up = loss(L.compute_gradients(s.b, s.nz));
+    *p = keep - h;
+    const double dn = loss(L.compute_gradients(s.b, s.nz));
+    *p = keep;
+    const double num = (up - dn) / (2 * h);
+    worst = std::max(worst, std::abs(num - ana) / std::max({1.0, std::abs(num), std::abs(ana)}));
+  }
+  *checked = static_cast<int>(coords.size());
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("CqlLearner: critic, actor and alpha gradients match central differences",
+          "[cql][gradcheck]") {
+  FdSetup s;
+  Rng rng(3);
+  CqlLearner<double> L(s.cfg, rng);
+  scramble(L, 11);
+  L.hard_update_targets();
+  L.visit_modules([&](std::string_view mod, auto& m) {  // targets differ from the critics
+    if (mod.substr(0, 6) != "target") return;
+    m.visit_params([&](std::string_view, auto& value, auto&) { value.array() *= 0.9; });
+  });
+  // Safe-Q bound inside the range of the targets so the clamp is active for some rows.
+  L.set_q_max(L.compute_gradients(s.b, s.nz).target_q);
+  int n = 0;
+  SECTION("critic loss (TD + CQL) w.r.t. both critics") {
+    const double err = fd_check(
+        L, s, [](std::string_view m) { return m == "qf1" || m == "qf2"; },
+        [](const CqlStats& st) { return st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2; }, &n);
+    CHECK(n > 200);
+    CHECK(err < 1e-6);
+  }
+  SECTION("critic loss without importance sampling") {
+    L.regulariser().importance_sampling = false;
+    const double err = fd_check(
+        L, s, [](std::string_view m) { return m == "qf1" || m == "qf2"; },
+        [](const CqlStats& st) { return st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2; }, &n);
+    CHECK(err < 1e-6);
+  }
+  SECTION("actor loss w.r.t. the policy (incl. log-std multiplier and offset)") {
+    const double err = fd_check(
+        L, s, [](std::string_view m) { return m == "policy"; },
+        [](const CqlStats& st) { return st.policy_loss; }, &n);
+    CHECK(n > 100);
+    CHECK(err < 1e-6);
+  }
+  SECTION("alpha loss w.r.t. log alpha") {
+    const double err = fd_check(
+        L, s, [](std::string_view m) { return m == "log_alpha"; },
+        [](const CqlStats& st) { return st.alpha_loss; }, &n);
+    CHECK(n == 1);
+    CHECK(err < 1e-6);
+  }
+}
+
+TEST_CASE("CqlLearner: one and two lanes give bit-identical updates", "[cql]") {
+  FdSetup s;
+  s.cfg.critic_hidden = {16, 16};
+  auto run = [&](int threads) {
+    CqlConfig c = s.cfg;
+    c.threads = threads;
+    Rng rng(5);
+    CqlLearner<float> L(c, rng);
+    CqlBatch<float> b;
+    b.obs = s.b.obs.cast<float>();
+    b.next_obs = s.b.next_obs.cast<float>();
+    b.act = s.b.act.cast<float>();
+    b.rew = s.b.rew.cast<float>();
+    b.done = s.b.done.cast<float>();
+    CqlNoise<float> nz;
+    nz.resize(c.batch, c.act_dim, c.cql_n_actions);
+    Rng nrng(9);
+    for (int k = 0; k < 5; ++k) {
+      nz.draw(nrng);
+      L.update(b, nz);
+    }
+    std::vector<float> out;
+    L.visit_modules([&](std::string_view, auto& m) {
+      m.visit_params([&](std::string_view, auto& value, auto&) {
+        out.insert(out.end(), value.data(), value.data() + value.size());
+      });
+    });
+    return out;
+  };
+  CHECK(run(1) == run(2));
+}
+
+TEST_CASE("CqlLearner: bad shapes and a NaN loss are rejected before any change", "[cql]") {
+  FdSetup s;
+  Rng rng(1);
+  CqlLearner<double> L(s.cfg, rng);
+  CqlBatch<double> bad = s.b;
+  bad.obs.resize(s.cfg.batch, s.cfg.obs_dim + 1);
+  CHECK_THROWS_AS(L.update(bad, s.nz), InvalidArgument);
+  CqlBatch<double> nan = s.b;
+  nan.rew(2) = std::nan("");
+  const Mat<double> before = L.critic(0).net().layer(0).weight();
+  CHECK_THROWS_AS(L.update(nan, s.nz), NumericalError);
+  CHECK(L.critic(0).net().layer(0).weight() == before);
+  CqlConfig c = s.cfg;
+  c.cql_n_actions = 0;
+  CHECK_THROWS_AS(CqlLearner<double>(c, rng), InvalidArgument);
 }
