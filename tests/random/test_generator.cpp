@@ -110,6 +110,12 @@ TEST_CASE("Generator: integers equals numpy for small and >= 2^32 ranges", "[ran
       got.push_back(static_cast<double>(g.integers(0, 1LL << 40)));
     }
     CHECK(got == want);
+    // reseed() drops a buffered 32-bit half word, as a fresh default_rng(seed).
+    Generator fresh(s);
+    const std::int64_t first = fresh.integers(0, 100);
+    g.integers(0, 100);  // an odd number of 32-bit draws leaves the upper half buffered
+    g.reseed(s);
+    CHECK(g.integers(0, 100) == first);
   }
 }
 

@@ -37,6 +37,8 @@ class Pcg64 {
   }
 
   void seed(uint128 initstate, uint128 initseq) {
+    has_uint32_ = false;  // numpy resets the buffered half word with the state
+    uinteger_ = 0;
     state_ = 0;
     inc_ = (initseq << 1) | 1;
     step();
