@@ -2,8 +2,8 @@
 
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <string>
@@ -18,8 +18,8 @@ using synthrl::np::Generator;
 using synthrl::np::SeedSequence;
 
 namespace {
-const std::vector<std::uint64_t> kSeeds = {0u, 42u, 666u, 1000u, 4294967295u,
-                                           18446744073709551615ull};
+const std::vector<std::uint64_t> kSeeds = {0u,    42u,         666u,
+                                           1000u, 4294967295u, 18446744073709551615ull};
 
 std::vector<std::uint64_t> state_words(const SeedSequence& ss) {
   std::vector<std::uint64_t> out;
@@ -36,7 +36,8 @@ const char* const kProbNames[] = {"uniform100", "soft100", "zeros12", "skewed4",
                                   "near100",    "short10", "single1", "head1"};
 }  // namespace
 
-TEST_CASE("SeedSequence: generate_state equals numpy for int and int-array entropy", "[random][seedseq]") {
+TEST_CASE("SeedSequence: generate_state equals numpy for int and int-array entropy",
+          "[random][seedseq]") {
   for (const std::uint64_t e : {0ull, 1ull, 667ull, 4294967295ull, 4294967296ull, 4294967297ull,
                                 9223372036854775813ull, 18446744073709551615ull}) {
     INFO("entropy " << e);
@@ -88,8 +89,15 @@ TEST_CASE("Generator: PCG64 raw outputs and random() equal default_rng", "[rando
 
 TEST_CASE("Generator: integers equals numpy for small and >= 2^32 ranges", "[random][generator]") {
   const std::vector<std::pair<std::int64_t, std::int64_t>> ranges = {
-      {0, 1}, {0, 2}, {0, 100}, {-7, 993}, {0, (1LL << 32) - 1}, {0, 1LL << 32},
-      {0, (1LL << 32) + 1}, {-5, 1LL << 40}, {0, (1LL << 62) + 3},
+      {0, 1},
+      {0, 2},
+      {0, 100},
+      {-7, 993},
+      {0, (1LL << 32) - 1},
+      {0, 1LL << 32},
+      {0, (1LL << 32) + 1},
+      {-5, 1LL << 40},
+      {0, (1LL << 62) + 3},
       {std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::max()}};
   for (const std::uint64_t s : {0ull, 42ull, 666ull}) {
     const std::string ss = std::to_string(s);
@@ -98,7 +106,8 @@ TEST_CASE("Generator: integers equals numpy for small and >= 2^32 ranges", "[ran
       Generator g(s);
       std::vector<std::int64_t> v(25);
       g.integers(lo, hi, v.data(), 25);
-      CHECK(v == golden::i64("gen_integers_" + ss + "_" + std::to_string(lo) + "_" + std::to_string(hi)));
+      CHECK(v == golden::i64("gen_integers_" + ss + "_" + std::to_string(lo) + "_" +
+                             std::to_string(hi)));
     }
     // Interleaved 32-bit (buffered half words) and 64-bit draws.
     Generator g(s);
@@ -193,8 +202,8 @@ TEST_CASE("Generator: bad input throws with a clear message", "[random][generato
   std::int64_t rows[2] = {-1, -1};
   Generator a(3), b(3);
   CHECK_THROWS_WITH(a.multinomial1(P, 2, 3, rows), Catch::Contains("of row 1"));
-  CHECK(rows[0] == -1);                    // all rows are checked before any draw
-  CHECK(a.random() == b.random());         // and nothing was consumed
+  CHECK(rows[0] == -1);             // all rows are checked before any draw
+  CHECK(a.random() == b.random());  // and nothing was consumed
   CHECK_THROWS_AS(g.multinomial1(p, 0), std::invalid_argument);
   CHECK_THROWS_WITH(synthrl::np::Multinomial1Table(q, 3), Catch::Contains("Multinomial1Table"));
   CHECK_THROWS_AS(g.normal(0.0, -1.0), std::invalid_argument);
@@ -220,7 +229,8 @@ std::uint64_t fnv1a64(const std::array<T, 256>& table) {
 }
 }  // namespace
 
-TEST_CASE("Ziggurat: every entry of the built tables equals numpy's", "[random][generator][ziggurat]") {
+TEST_CASE("Ziggurat: every entry of the built tables equals numpy's",
+          "[random][generator][ziggurat]") {
   const auto& t = synthrl::np::detail::ziggurat_tables();
   const auto head = golden::u64("zig_ki_head");
   for (std::size_t i = 0; i < head.size(); ++i) CHECK(t.ki[i] == head[i]);
@@ -243,7 +253,8 @@ TEST_CASE("Generator: standard_normal and normal equal numpy", "[random][generat
   }
 }
 
-TEST_CASE("Generator: a long standard_normal stream (tail and wedges) equals numpy", "[random][generator][ziggurat]") {
+TEST_CASE("Generator: a long standard_normal stream (tail and wedges) equals numpy",
+          "[random][generator][ziggurat]") {
   const auto want = golden::u64("gen_normal_long_7");
   Generator g(7);
   std::uint64_t h = 0xCBF29CE484222325ull, tail = 0;

@@ -20,8 +20,8 @@ const std::vector<std::uint32_t> kSeeds = {0u, 42u, 666u, 1000u, 4294967295u};
 
 std::map<std::string, std::vector<double>> probs() {
   std::map<std::string, std::vector<double>> m;
-  for (const char* n : {"uniform100", "soft100", "zeros12", "skewed4", "near100", "short10",
-                        "single1", "head1"})
+  for (const char* n :
+       {"uniform100", "soft100", "zeros12", "skewed4", "near100", "short10", "single1", "head1"})
     m[n] = golden::f64(std::string("p_") + n);
   return m;
 }
@@ -55,7 +55,8 @@ TEST_CASE("Mt19937: lazy reseeding gives the full generator's outputs", "[random
   CHECK(mismatches == 0);
 }
 
-TEST_CASE("Mt19937: get_state matches the eager state after any number of draws", "[random][mt19937]") {
+TEST_CASE("Mt19937: get_state matches the eager state after any number of draws",
+          "[random][mt19937]") {
   for (int draws : {0, 1, 226, 227, 500, 623, 624, 700}) {
     Mt19937 lazy(777), full(0);
     full.seed_full(777);

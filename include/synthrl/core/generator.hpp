@@ -170,8 +170,10 @@ class Generator {
     require(rows >= 0, "Generator::multinomial1", "rows", rows, ">= 0");
     check_out("Generator::multinomial1", out, rows);
     require(rows == 0 || P != nullptr, "Generator::multinomial1", "P", "null", "(rows, k) values");
-    for (Index r = 0; r < rows; ++r) check_multinomial_row("Generator::multinomial1", P + r * k, k, r);
-    for (Index r = 0; r < rows; ++r) out[r] = static_cast<std::int64_t>(multinomial1_unchecked(P + r * k, k));
+    for (Index r = 0; r < rows; ++r)
+      check_multinomial_row("Generator::multinomial1", P + r * k, k, r);
+    for (Index r = 0; r < rows; ++r)
+      out[r] = static_cast<std::int64_t>(multinomial1_unchecked(P + r * k, k));
   }
 
   /// multinomial(1, p) with a precomputed table: index of the 1.
@@ -225,7 +227,8 @@ class Generator {
   }
 
   std::int64_t draw_integer(std::int64_t low, std::uint64_t rng) {
-    return static_cast<std::int64_t>(static_cast<std::uint64_t>(low) + detail::bounded_lemire(gen_, rng));
+    return static_cast<std::int64_t>(static_cast<std::uint64_t>(low) +
+                                     detail::bounded_lemire(gen_, rng));
   }
 
   Index multinomial1_unchecked(const double* p, Index k) {

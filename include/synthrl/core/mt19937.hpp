@@ -112,9 +112,9 @@ class Mt19937 {
     const int need = i + kM < kN ? far + 1 : (i + 2 < kN ? i + 2 : kN);
     if (filled_ < need) fill_init(need);
     const int nxt = i + 1 < kN ? i + 1 : 0;
-    key_[static_cast<std::size_t>(i)] = twisted(key_[static_cast<std::size_t>(i)],
-                                                key_[static_cast<std::size_t>(nxt)],
-                                                key_[static_cast<std::size_t>(far)]);
+    key_[static_cast<std::size_t>(i)] =
+        twisted(key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
+                key_[static_cast<std::size_t>(far)]);
     if (i == kN - 1) lazy_ = false;
   }
 
@@ -129,17 +129,17 @@ class Mt19937 {
     for (int i = 0; i < kN; ++i) {
       const int far = i + kM < kN ? i + kM : i + kM - kN;
       const int nxt = i + 1 < kN ? i + 1 : 0;
-      key_[static_cast<std::size_t>(i)] = twisted(key_[static_cast<std::size_t>(i)],
-                                                  key_[static_cast<std::size_t>(nxt)],
-                                                  key_[static_cast<std::size_t>(far)]);
+      key_[static_cast<std::size_t>(i)] =
+          twisted(key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
+                  key_[static_cast<std::size_t>(far)]);
     }
     pos_ = 0;
   }
 
   std::array<std::uint32_t, kN> key_{};  // (N,) init words, then the twisted block
-  int filled_ = 0;                        // init words computed so far (lazy first block)
-  int pos_ = kN;                          // index of the next output in the block
-  bool lazy_ = false;                     // first block still being twisted word by word
+  int filled_ = 0;                       // init words computed so far (lazy first block)
+  int pos_ = kN;                         // index of the next output in the block
+  bool lazy_ = false;                    // first block still being twisted word by word
 };
 
 }  // namespace synthrl::np

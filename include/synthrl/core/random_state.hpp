@@ -56,7 +56,8 @@ class RandomState {
   /// `np.random.randint(low, high)`: one value in [low, high).
   std::int64_t randint(std::int64_t low, std::int64_t high) {
     require(low < high, "RandomState::randint", "high", high, "> low (numpy: low >= high)");
-    const std::uint64_t rng = static_cast<std::uint64_t>(high) - static_cast<std::uint64_t>(low) - 1;
+    const std::uint64_t rng =
+        static_cast<std::uint64_t>(high) - static_cast<std::uint64_t>(low) - 1;
     return static_cast<std::int64_t>(static_cast<std::uint64_t>(low) +
                                      detail::bounded_masked(gen_, rng));
   }
@@ -108,7 +109,8 @@ class RandomState {
   void shuffle(std::int64_t* data, Index n) {
     check_out("RandomState::shuffle", data, n);
     for (Index i = n - 1; i >= 1; --i) {
-      const Index j = static_cast<Index>(detail::random_interval(gen_, static_cast<std::uint64_t>(i)));
+      const Index j =
+          static_cast<Index>(detail::random_interval(gen_, static_cast<std::uint64_t>(i)));
       const std::int64_t t = data[i];
       data[i] = data[j];
       data[j] = t;

@@ -84,8 +84,7 @@ double ziggurat_normal(G& g) {
       for (;;) {
         const double xx = -kZigguratInvR * std::log1p(-g.next_double());
         const double yy = -std::log1p(-g.next_double());
-        if (yy + yy > xx * xx)
-          return ((rabs >> 8) & 1u) ? -(kZigguratR + xx) : kZigguratR + xx;
+        if (yy + yy > xx * xx) return ((rabs >> 8) & 1u) ? -(kZigguratR + xx) : kZigguratR + xx;
       }
     }
     const std::size_t i = static_cast<std::size_t>(idx);
