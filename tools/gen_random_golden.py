@@ -8,6 +8,7 @@ tests/data/random/golden.txt, one record per line:
 
 Integers are decimal, doubles are Python repr (shortest round-trip form).
 Run with a Python whose numpy is 1.24 (the version the reference code used).
+With --check, nothing is written: exits 1 if the committed file differs from numpy's output.
 """
 import glob
 import math
@@ -201,11 +202,17 @@ def main():
     seed_sequences()
     generators()
     ziggurat_tables()
-    os.makedirs(OUT, exist_ok=True)
     path = os.path.join(OUT, "golden.txt")
+    text = "\n".join(lines) + "\n"
+    if "--check" in sys.argv[1:]:
+        with open(path) as f:
+            same = f.read() == text
+        print("golden.txt " + ("matches numpy" if same else "differs from numpy"))
+        sys.exit(0 if same else 1)
+    os.makedirs(OUT, exist_ok=True)
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
-        f.write("\n".join(lines) + "\n")
+        f.write(text)
     os.replace(tmp, path)
     print(f"wrote {len(lines)} records to {os.path.normpath(path)}")
 
