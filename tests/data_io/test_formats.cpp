@@ -151,7 +151,8 @@ TEST_CASE("Minari: D4RL -> Minari -> D4RL keeps steps, flags and infos", "[data]
   const Dataset d(sample(true));
   const std::string out = (dir / "hopper" / "medium-v0").string();
   const auto problems = write_minari(out, d);
-  CHECK(problems.empty());
+  REQUIRE(problems.size() == 1);  // metadata/* has no place in Minari
+  CHECK_THAT(problems[0], Catch::Contains("2 keys"));
   CHECK(fs::is_regular_file(dir / "hopper" / "medium-v0" / "data" / "main_data.hdf5"));
   CHECK(fs::is_regular_file(dir / "hopper" / "medium-v0" / "data" / "metadata.json"));
   CHECK(detect_format(out) == DataFormat::Minari);
@@ -179,8 +180,8 @@ TEST_CASE("Minari: without next_observations the last observation is repeated an
   const auto dir = scratch("minari_nonext");
   const Dataset d(sample(false));
   const auto problems = write_minari((dir / "main_data.hdf5").string(), d);
-  REQUIRE(problems.size() == 1);
-  CHECK_THAT(problems[0], Catch::Contains("3 episodes"));
+  REQUIRE(problems.size() == 2);
+  CHECK_THAT(problems[1], Catch::Contains("3 episodes"));
   const Dataset m = read_minari((dir / "main_data.hdf5").string());
   same_core(d, m);
   CHECK(m.next_observations().row(2) == d.observations().row(2));

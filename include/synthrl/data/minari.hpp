@@ -22,7 +22,8 @@
 /// D4RL -> Minari (write_minari): each episode's final observation is next_observations of its
 /// last step when the dataset has next_observations. Without them it is unknown: the last
 /// observation is repeated, and that is reported (the value only matters for bootstrapping on
-/// timeouts; d4rl.qlearning_dataset drops those steps anyway).
+/// timeouts; d4rl.qlearning_dataset drops those steps anyway). Extras other than per-step
+/// `infos/*` (e.g. D4RL's metadata/*) have no place in the layout: they are dropped and reported.
 
 #include <algorithm>
 #include <cmath>
@@ -302,6 +303,10 @@ inline std::vector<std::string> write_minari(const std::string& out, const Datas
     }
     file.commit();
   }
+  std::size_t dropped = 0;
+  for (const auto& [key, arr] : d.extras()) dropped += key.rfind("infos/", 0) != 0 || !d.is_per_step(key, arr);
+  if (dropped > 0)
+    problems.push_back(std::to_string(dropped) + " keys other than per-step infos/* (metadata/*, ...) have no place in the Minari layout and were not written");
   if (repeated > 0)
     problems.push_back("no next_observations: the final observation of " + std::to_string(repeated) +
                        " episodes repeats the last one");
