@@ -31,7 +31,8 @@ class Mt19937 {
   /// Seeds with `init_genrand(seed)`, as `np.random.seed(seed)` does for an integer seed.
   explicit Mt19937(std::uint32_t seed = 5489u) { this->seed(seed); }
 
-  /// Reseeds lazily: O(1) now, each of the first 624 draws then costs about 2 init steps.
+  /// Reseeds lazily: O(1) now; the first draw extends the init recurrence to word 397, later
+  /// draws of the first block add about one init step and one twist step each.
   void seed(std::uint32_t seed) {
     key_[0] = seed;
     filled_ = 1;
