@@ -7,6 +7,7 @@
 #include <string>
 
 #include "optim_test_util.hpp"
+#include "synthrl/core/rng.hpp"
 #include "synthrl/optim/adam.hpp"
 #include "synthrl/optim/clip.hpp"
 #include "synthrl/optim/schedule.hpp"
@@ -269,4 +270,50 @@ TEST_CASE("clip_grad_norm: a non-finite norm throws NumericalError naming the te
   m.db(0, 2) = 0.f;
   m.de(1, 1) = std::numeric_limits<float>::infinity();
   CHECK_THROWS_WITH(clip_grad_norm(ps, 1.0), Catch::Contains("'emb.weight'"));
+}
+
+namespace {
+// One (1, n) tensor against n separate (1, 1) tensors holding the same numbers: the blocked,
+// vectorised path must give exactly the per-element result.
+template <class T, class Make>
+void check_blocking(Make make) {
+  const Index n = 1003;  // not a multiple of the block size or of any vector width
+  Mat<T> big = Mat<T>::Zero(1, n), dbig = Mat<T>::Zero(1, n);
+  std::vector<Mat<T>> one(static_cast<std::size_t>(n), Mat<T>::Zero(1, 1)), done = one;
+  Rng rng(11);
+  for (Index j = 0; j < n; ++j) big(0, j) = one[static_cast<std::size_t>(j)](0, 0) = static_cast<T>(rng.normal());
+  std::vector<ParamRef<T>> lb = {{"big", big.data(), dbig.data(), 1, n}}, ls;
+  for (Index j = 0; j < n; ++j)
+    ls.push_back({"e" + std::to_string(j), one[static_cast<std::size_t>(j)].data(),
+                  done[static_cast<std::size_t>(j)].data(), 1, 1});
+  auto ob = make(lb);
+  auto os = make(ls);
+  for (int k = 0; k < 6; ++k) {
+    for (Index j = 0; j < n; ++j) {
+      const T gj = static_cast<T>(rng.normal() * (k % 2 ? 1e-3 : 1.0));
+      dbig(0, j) = done[static_cast<std::size_t>(j)](0, 0) = gj;
+    }
+    ob.step();
+    os.step();
+  }
+  bool same = true;
+  for (Index j = 0; j < n; ++j)
+    same = same && std::memcmp(&big(0, j), one[static_cast<std::size_t>(j)].data(), sizeof(T)) == 0;
+  CHECK(same);
+}
+}  // namespace
+
+TEMPLATE_TEST_CASE("Adam/AdamW: a long tensor updates exactly like its elements one by one",
+                   "[optim]", float, double) {
+  using T = TestType;
+  check_blocking<T>([](std::vector<ParamRef<T>> ps) {
+    return Adam<T>(std::move(ps), AdamConfig{1e-2, 0.9, 0.999, 1e-8, 0.1});
+  });
+  check_blocking<T>([](std::vector<ParamRef<T>> ps) {
+    return AdamW<T>(std::move(ps), AdamWConfig{1e-2, 0.9, 0.999, 1e-8, 0.1});
+  });
+  check_blocking<T>([](std::vector<ParamRef<T>> ps) {
+    return AdamW<T>(std::move(ps),
+                    AdamWConfig{1e-2, 0.9, 0.999, 1e-6, 0.1, AdamWVariant::HuggingFace});
+  });
 }

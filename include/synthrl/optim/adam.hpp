@@ -29,14 +29,20 @@
 /// like torch 1.13's per-tensor `state['step']` (and transformers' integer step). For distinct
 /// tensors the per-tensor count equals `steps()`, the number of `step()` calls.
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/error.hpp"
@@ -177,6 +183,10 @@ class AdamBase {
 
  private:
   // Element-wise update of one entry; p, g: (size), m, v: the entry's state slice (size).
+  // Processed in blocks of kBlock elements: pass 1 updates m and v (and applies the decay that
+  // precedes the step), sqrt(v) goes into a stack buffer with an IEEE vector sqrt, pass 2
+  // updates p. Every element sees exactly the scalar operation sequence of the file comment;
+  // the split only lets the compiler vectorise (std::sqrt's errno path would block it).
   void update(AdamRule rule, const ParamRef<T>& ref, T* m, T* v, std::int64_t t,
               double wd) const {
     const Index n = ref.size();
@@ -184,41 +194,71 @@ class AdamBase {
     const T* g = ref.grad;
     const double bc1 = 1.0 - std::pow(beta1_, static_cast<double>(t));
     const double bc2 = 1.0 - std::pow(beta2_, static_cast<double>(t));
-    const T b1 = static_cast<T>(beta1_), one_b1 = static_cast<T>(1.0 - beta1_);
-    const T b2 = static_cast<T>(beta2_), one_b2 = static_cast<T>(1.0 - beta2_);
-    const T eps = static_cast<T>(eps_);
-    if (rule == AdamRule::DecoupledHuggingFace) {
-      const T neg_step = static_cast<T>(-(lr_ * std::sqrt(bc2) / bc1));
-      const T neg_decay = static_cast<T>(-lr_ * wd);
-      for (Index j = 0; j < n; ++j) {
-        const T gj = g[j];
-        m[j] = m[j] * b1;
-        m[j] = m[j] + one_b1 * gj;
-        v[j] = v[j] * b2;
-        v[j] = v[j] + one_b2 * gj * gj;
-        const T denom = std::sqrt(v[j]) + eps;
-        p[j] = p[j] + neg_step * m[j] / denom;
-        if (wd > 0.0) p[j] = p[j] + neg_decay * p[j];
+    Coefs c;
+    c.b1 = static_cast<T>(beta1_);
+    c.one_b1 = static_cast<T>(1.0 - beta1_);
+    c.b2 = static_cast<T>(beta2_);
+    c.one_b2 = static_cast<T>(1.0 - beta2_);
+    c.eps = static_cast<T>(eps_);
+    c.l2 = static_cast<T>(wd);
+    c.shrink = static_cast<T>(1.0 - lr_ * wd);
+    c.neg_decay = static_cast<T>(-lr_ * wd);
+    const bool hf = rule == AdamRule::DecoupledHuggingFace;
+    c.neg_step = hf ? static_cast<T>(-(lr_ * std::sqrt(bc2) / bc1)) : static_cast<T>(-(lr_ / bc1));
+    c.sqrt_bc2 = static_cast<T>(std::sqrt(bc2));
+    T root[kBlock];  // sqrt(v) of the current block
+    for (Index j0 = 0; j0 < n; j0 += kBlock) {
+      const Index len = std::min<Index>(kBlock, n - j0);
+      T *pb = p + j0, *mb = m + j0, *vb = v + j0;
+      const T* gb = g + j0;
+      if (rule == AdamRule::DecoupledTorch) {
+        moments<true, false>(c, pb, gb, mb, vb, len);
+      } else if (rule == AdamRule::L2 && wd != 0.0) {
+        moments<false, true>(c, pb, gb, mb, vb, len);
+      } else {
+        moments<false, false>(c, pb, gb, mb, vb, len);
       }
-      return;
+      sqrt_block(vb, root, len);
+      if (!hf) {
+        for (Index j = 0; j < len; ++j) pb[j] = pb[j] + c.neg_step * mb[j] / (root[j] / c.sqrt_bc2 + c.eps);
+      } else {
+        for (Index j = 0; j < len; ++j) pb[j] = pb[j] + c.neg_step * mb[j] / (root[j] + c.eps);
+        if (wd > 0.0)
+          for (Index j = 0; j < len; ++j) pb[j] = pb[j] + c.neg_decay * pb[j];
+      }
     }
-    const T neg_step = static_cast<T>(-(lr_ / bc1));
-    const T sqrt_bc2 = static_cast<T>(std::sqrt(bc2));
-    const T l2 = static_cast<T>(wd);
-    const T shrink = static_cast<T>(1.0 - lr_ * wd);
-    const bool use_l2 = rule == AdamRule::L2 && wd != 0.0;
-    const bool use_shrink = rule == AdamRule::DecoupledTorch;
-    for (Index j = 0; j < n; ++j) {
-      if (use_shrink) p[j] = p[j] * shrink;
+  }
+
+  static constexpr Index kBlock = 256;
+  struct Coefs {
+    T b1, one_b1, b2, one_b2, eps, l2, shrink, neg_decay, neg_step, sqrt_bc2;
+  };
+
+  // Pass 1 on a block: optional torch AdamW shrink, optional L2 term, then m and v.
+  template <bool Shrink, bool L2>
+  static void moments(const Coefs& c, T* p, const T* g, T* m, T* v, Index len) {
+    for (Index j = 0; j < len; ++j) {
+      if constexpr (Shrink) p[j] = p[j] * c.shrink;
       T gj = g[j];
-      if (use_l2) gj = gj + l2 * p[j];
-      m[j] = m[j] * b1;
-      m[j] = m[j] + one_b1 * gj;
-      v[j] = v[j] * b2;
-      v[j] = v[j] + one_b2 * gj * gj;
-      const T denom = std::sqrt(v[j]) / sqrt_bc2 + eps;
-      p[j] = p[j] + neg_step * m[j] / denom;
+      if constexpr (L2) gj = gj + c.l2 * p[j];
+      m[j] = m[j] * c.b1;
+      m[j] = m[j] + c.one_b1 * gj;
+      v[j] = v[j] * c.b2;
+      v[j] = v[j] + c.one_b2 * gj * gj;
     }
+  }
+
+  // out = sqrt(in), correctly rounded (SSE2 sqrtps/sqrtpd where available: no errno branch).
+  static void sqrt_block(const T* in, T* out, Index len) {
+    Index j = 0;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      for (; j + 4 <= len; j += 4) _mm_storeu_ps(out + j, _mm_sqrt_ps(_mm_loadu_ps(in + j)));
+    } else if constexpr (std::is_same_v<T, double>) {
+      for (; j + 2 <= len; j += 2) _mm_storeu_pd(out + j, _mm_sqrt_pd(_mm_loadu_pd(in + j)));
+    }
+#endif
+    for (; j < len; ++j) out[j] = std::sqrt(in[j]);
   }
 
   void build_slots(const std::string& where, const DecayFilter& decay) {
