@@ -149,3 +149,19 @@ TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws",
   CHECK(n_tab == 3);
   CHECK(n_map == 1);
 }
+
+#include "synthrl/synthetic/detail/mt_prefix.hpp"
+
+TEST_CASE("mt_first_doubles: equals seed(k) then random_sample() for many seeds", "[synthetic][mdp]") {
+  std::vector<std::uint32_t> seeds;
+  for (std::uint32_t k = 0; k < 3000; ++k) seeds.push_back(k * 2654435761u);
+  seeds.push_back(0xFFFFFFFFu);
+  seeds.push_back(1000);
+  std::vector<double> got(seeds.size());
+  detail::mt_first_doubles(seeds.data(), got.data(), static_cast<Index>(seeds.size()));
+  np::RandomState rs(0);
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    rs.seed(seeds[i]);
+    REQUIRE(got[i] == rs.random_sample());
+  }
+}

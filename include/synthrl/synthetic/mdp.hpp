@@ -31,6 +31,7 @@
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/synthetic/alias_table.hpp"
+#include "synthrl/synthetic/detail/mt_prefix.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/row_store.hpp"
@@ -247,19 +248,34 @@ class SyntheticMdp {
     const bool utr = std::isinf(cfg_.transition_temperature);
     std::int32_t s = start_state(j);
     if constexpr (Policy::kExact) {
+      // The draws depend only on (j, t): all uniforms of the trajectory first (batched).
+      std::vector<std::uint32_t> seeds(static_cast<std::size_t>(2 * T));
+      std::vector<double> u(seeds.size());
+      for (Index t = 0; t < T; ++t) {
+        seeds[static_cast<std::size_t>(t)] = static_cast<std::uint32_t>(42 + 1000 * j + 333 * t);
+        seeds[static_cast<std::size_t>(T + t)] = static_cast<std::uint32_t>(666 + 1000 * j + 333 * t);
+      }
+      if (!upi || !utr) detail::mt_first_doubles(seeds.data(), u.data(), 2 * T);
       np::RandomState rs(0);
       for (Index t = 0; t < T; ++t) {
         std::int32_t ctx = s;
-        rs.seed(static_cast<std::uint32_t>(42 + 1000 * j + 333 * t));
-        const std::int32_t a =
-            upi ? static_cast<std::int32_t>(rs.choice(nA))
-                : detail::searchsorted_right(policy_.get(&ctx, 1, thread), nA, rs.random_sample());
+        std::int32_t a;
+        if (upi) {
+          rs.seed(seeds[static_cast<std::size_t>(t)]);
+          a = static_cast<std::int32_t>(rs.choice(nA));
+        } else {
+          a = detail::searchsorted_right(policy_.get(&ctx, 1, thread), nA,
+                                         u[static_cast<std::size_t>(t)]);
+        }
         ctx = static_cast<std::int32_t>(Index{s} * nA + a);
-        rs.seed(static_cast<std::uint32_t>(666 + 1000 * j + 333 * t));
-        const std::int32_t s2 =
-            utr ? static_cast<std::int32_t>(rs.choice(nS))
-                : detail::searchsorted_right(transition_.get(&ctx, 1, thread), nS,
-                                             rs.random_sample());
+        std::int32_t s2;
+        if (utr) {
+          rs.seed(seeds[static_cast<std::size_t>(T + t)]);
+          s2 = static_cast<std::int32_t>(rs.choice(nS));
+        } else {
+          s2 = detail::searchsorted_right(transition_.get(&ctx, 1, thread), nS,
+                                          u[static_cast<std::size_t>(T + t)]);
+        }
         S[t] = s;
         A[t] = a;
         S2[t] = s2;
