@@ -35,7 +35,8 @@ struct TempDir {
   }
   std::string file(const std::string& name) const { return (path / name).string(); }
   std::size_t entries() const {
-    return static_cast<std::size_t>(std::distance(fs::directory_iterator(path), fs::directory_iterator()));
+    return static_cast<std::size_t>(
+        std::distance(fs::directory_iterator(path), fs::directory_iterator()));
   }
 };
 
@@ -81,7 +82,9 @@ struct BiggerModule : TinyModule<T> {
 struct SmallerModule {
   Mat<float> w = Mat<float>::Zero(3, 4), dw = Mat<float>::Zero(3, 4);
   template <class F>
-  void visit_params(F&& f) { f("fc.weight", w, dw); }
+  void visit_params(F&& f) {
+    f("fc.weight", w, dw);
+  }
 };
 
 template <class T, class Opt>
@@ -100,8 +103,9 @@ std::vector<ParamRef<float>> repeated(TinyModule<float>& m) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("Checkpoint: modules, optimiser, rng, counters and attributes round-trip bit-exactly",
-                   "[io][checkpoint]", float, double) {
+TEMPLATE_TEST_CASE(
+    "Checkpoint: modules, optimiser, rng, counters and attributes round-trip bit-exactly",
+    "[io][checkpoint]", float, double) {
   using T = TestType;
   TempDir dir;
   const std::string path = dir.file("ckpt.h5");
@@ -227,13 +231,13 @@ TEST_CASE("Checkpoint: missing, mis-shaped, extra or wrongly typed tensors throw
                     Catch::Contains("missing tensor 'actor/extra.weight'"));
 
   SmallerModule smaller;
-  CHECK_THROWS_WITH(r.load_module("actor", smaller),
-                    Catch::Contains("tensor 'actor/emb.weight'") &&
-                        Catch::Contains("has no counterpart"));
+  CHECK_THROWS_WITH(r.load_module("actor", smaller), Catch::Contains("tensor 'actor/emb.weight'") &&
+                                                         Catch::Contains("has no counterpart"));
 
   TinyModule<double> as_double;
-  CHECK_THROWS_WITH(r.load_module("actor", as_double),
-                    Catch::Contains("tensor 'actor/fc.weight' dtype (got float32, expected float64)"));
+  CHECK_THROWS_WITH(
+      r.load_module("actor", as_double),
+      Catch::Contains("tensor 'actor/fc.weight' dtype (got float32, expected float64)"));
 
   CHECK_THROWS_WITH(r.load_module("critic", m), Catch::Contains("missing module 'critic'"));
   CHECK_THROWS_WITH(r.load_module("opt", m),
@@ -247,7 +251,8 @@ TEST_CASE("Checkpoint: missing, mis-shaped, extra or wrongly typed tensors throw
   Adam<float> adam(repeated(m2));
   CHECK_THROWS_WITH(r.load_optimizer("opt", adam),
                     Catch::Contains("optimiser 'opt' type (got AdamW/torch, expected Adam/none)"));
-  AdamW<float> hf(repeated(m2), AdamWConfig{1e-3, 0.9, 0.999, 1e-6, 0.0, AdamWVariant::HuggingFace});
+  AdamW<float> hf(repeated(m2),
+                  AdamWConfig{1e-3, 0.9, 0.999, 1e-6, 0.0, AdamWVariant::HuggingFace});
   CHECK_THROWS_AS(r.load_optimizer("opt", hf), DataError);
   AdamW<float> fewer(collect_params<float>(m2));  // same tensors, listed once each: fine
   CHECK_NOTHROW(r.load_optimizer("opt", fewer));

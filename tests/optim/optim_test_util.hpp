@@ -39,7 +39,8 @@ template <class T>
 void set_init(std::vector<synthrl::ParamRef<T>>& ps) {
   for (std::size_t q = 0; q < ps.size(); ++q)
     for (Index j = 0; j < ps[q].size(); ++j)
-      ps[q].value[j] = static_cast<T>(static_cast<double>((3 * j + 11 * static_cast<Index>(q)) % 13 - 6) / 10.0);
+      ps[q].value[j] =
+          static_cast<T>(static_cast<double>((3 * j + 11 * static_cast<Index>(q)) % 13 - 6) / 10.0);
 }
 
 /// grad = 0.5 (p - target) + s_k noise, every operation as in the generator script.
@@ -50,7 +51,8 @@ void set_grads(std::vector<synthrl::ParamRef<T>>& ps, std::int64_t k) {
     const Index q = static_cast<Index>(qi);
     for (Index j = 0; j < ps[qi].size(); ++j) {
       const T tg = static_cast<T>(static_cast<double>((5 * j + 3 * q) % 7 - 3) / 4.0);
-      const T nz = static_cast<T>(s * (static_cast<double>((7 * j + 13 * k + 5 * q) % 17 - 8) / 16.0));
+      const T nz =
+          static_cast<T>(s * (static_cast<double>((7 * j + 13 * k + 5 * q) % 17 - 8) / 16.0));
       ps[qi].grad[j] = (ps[qi].value[j] - tg) * static_cast<T>(0.5) + nz;
     }
   }

@@ -126,9 +126,8 @@ TEST_CASE("AdamW: the decay filter exempts parameters; zero gradients leave only
     opt.zero_grad();
     opt.step();
     // m = v = 0, so the Adam part is exactly 0 and only the decay moves the weights.
-    const Mat<double> want = var == AdamWVariant::Torch
-                                 ? Mat<double>(w0 * (1.0 - lr * wd))
-                                 : Mat<double>(w0 + (-lr * wd) * w0);
+    const Mat<double> want = var == AdamWVariant::Torch ? Mat<double>(w0 * (1.0 - lr * wd))
+                                                        : Mat<double>(w0 + (-lr * wd) * w0);
     CHECK(same_bits(m.w, want));
     CHECK(same_bits<double>(m.b, b0));
   }
@@ -256,16 +255,16 @@ TEST_CASE("clip_grad_norm: scales to max_norm only when above it and counts repe
   CHECK_THROWS_AS(clip_grad_norm(ps, 0.0), InvalidArgument);
 }
 
-TEST_CASE("clip_grad_norm: a non-finite norm throws NumericalError naming the tensor",
-          "[optim]") {
+TEST_CASE("clip_grad_norm: a non-finite norm throws NumericalError naming the tensor", "[optim]") {
   TinyModule<float> m;
   m.dw.setConstant(1.f);
   m.db(0, 2) = std::numeric_limits<float>::quiet_NaN();
   auto ps = collect_params<float>(m);
   const Mat<float> dw0 = m.dw;
   CHECK_THROWS_AS(clip_grad_norm(ps, 1.0), NumericalError);
-  CHECK_THROWS_WITH(clip_grad_norm(ps, 1.0), Catch::Contains("'fc.bias'") &&
-                                                Catch::Contains("clip_grad_norm: total gradient norm is not finite"));
+  CHECK_THROWS_WITH(clip_grad_norm(ps, 1.0),
+                    Catch::Contains("'fc.bias'") &&
+                        Catch::Contains("clip_grad_norm: total gradient norm is not finite"));
   CHECK(same_bits(m.dw, dw0));
   m.db(0, 2) = 0.f;
   m.de(1, 1) = std::numeric_limits<float>::infinity();
@@ -281,7 +280,8 @@ void check_blocking(Make make) {
   Mat<T> big = Mat<T>::Zero(1, n), dbig = Mat<T>::Zero(1, n);
   std::vector<Mat<T>> one(static_cast<std::size_t>(n), Mat<T>::Zero(1, 1)), done = one;
   Rng rng(11);
-  for (Index j = 0; j < n; ++j) big(0, j) = one[static_cast<std::size_t>(j)](0, 0) = static_cast<T>(rng.normal());
+  for (Index j = 0; j < n; ++j)
+    big(0, j) = one[static_cast<std::size_t>(j)](0, 0) = static_cast<T>(rng.normal());
   std::vector<ParamRef<T>> lb = {{"big", big.data(), dbig.data(), 1, n}}, ls;
   for (Index j = 0; j < n; ++j)
     ls.push_back({"e" + std::to_string(j), one[static_cast<std::size_t>(j)].data(),

@@ -29,11 +29,14 @@ const char* const kCases[] = {"adam",
 LrSchedule make_schedule(const Golden& g) {
   LrSchedule s = LrSchedule::constant();
   const auto arg = [&](std::size_t i) { return static_cast<std::int64_t>(g.sched_args.at(i)); };
-  if (g.sched_kind == "warmup_constant") s = LrSchedule::warmup_constant(arg(0));
-  else if (g.sched_kind == "linear_warmup_decay") s = LrSchedule::linear_warmup_decay(arg(0), arg(1));
+  if (g.sched_kind == "warmup_constant")
+    s = LrSchedule::warmup_constant(arg(0));
+  else if (g.sched_kind == "linear_warmup_decay")
+    s = LrSchedule::linear_warmup_decay(arg(0), arg(1));
   else if (g.sched_kind == "cosine_warmup")
     s = LrSchedule::cosine_warmup(arg(0), arg(1), g.sched_args.at(2));
-  else REQUIRE(g.sched_kind == "constant");
+  else
+    REQUIRE(g.sched_kind == "constant");
   return s.stepped_per_update(g.per_update);
 }
 
@@ -61,7 +64,9 @@ double run_case(const Golden& g) {
   for (std::size_t q : g.order) list.push_back(unique.at(q));
   DecayFilter filter;
   if (g.decay == "weights")
-    filter = [](std::string_view n) { return n.size() >= 7 && n.substr(n.size() - 7) == ".weight"; };
+    filter = [](std::string_view n) {
+      return n.size() >= 7 && n.substr(n.size() - 7) == ".weight";
+    };
   else
     REQUIRE(g.decay == "all");
 
@@ -70,7 +75,8 @@ double run_case(const Golden& g) {
     double worst = 0.0;
     for (int k = 0; k < g.steps; ++k) {
       apply_schedule(opt, sched, g.lr, k);
-      CHECK(opt.lr() == Approx(g.lrs.at(static_cast<std::size_t>(k))).epsilon(1e-15).margin(1e-300));
+      CHECK(opt.lr() ==
+            Approx(g.lrs.at(static_cast<std::size_t>(k))).epsilon(1e-15).margin(1e-300));
       optim_test::set_grads(unique, k);
       if (g.has_clip) {
         // The update list (repeats included) must clip like torch on the distinct tensors.

@@ -102,8 +102,8 @@ class CheckpointWriter {
     static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>);
     ckpt_detail::check_name("CheckpointWriter::add_tensor", "name", name);
     ckpt_detail::check_free(file_.root(), "CheckpointWriter::add_tensor", name);
-    write_tensor(file_.root(), name, m.data(), m.rows(), m.cols()).write_attr("kind",
-                                                                             std::string("tensor"));
+    write_tensor(file_.root(), name, m.data(), m.rows(), m.cols())
+        .write_attr("kind", std::string("tensor"));
   }
 
   /// Sets integer counter `name` (replaces an earlier value).
@@ -289,7 +289,8 @@ class CheckpointReader {
     if (!g.exists(rel) || g.kind(rel) != h5::Kind::Dataset)
       fail<DataError>(where, "missing tensor '" + full + "' in '" + file_.path() + "'");
     const h5::Dataset d = g.dataset(rel);
-    const h5::Shape want{static_cast<std::size_t>(dst.rows()), static_cast<std::size_t>(dst.cols())};
+    const h5::Shape want{static_cast<std::size_t>(dst.rows()),
+                         static_cast<std::size_t>(dst.cols())};
     if (d.shape() != want)
       fail<DataError>(where, "tensor '" + full + "' shape", ckpt_detail::shape_text(d.shape()),
                       ckpt_detail::shape_text(want));

@@ -150,8 +150,8 @@ class AdamBase {
   }
 
  protected:
-  AdamBase(std::string cls, std::vector<ParamRef<T>> params, double lr, double beta1,
-           double beta2, double eps, double weight_decay, const DecayFilter& decay)
+  AdamBase(std::string cls, std::vector<ParamRef<T>> params, double lr, double beta1, double beta2,
+           double eps, double weight_decay, const DecayFilter& decay)
       : cls_(std::move(cls)),
         params_(std::move(params)),
         lr_(lr),
@@ -164,8 +164,8 @@ class AdamBase {
     require(beta1 >= 0.0 && beta1 < 1.0, where, "beta1", beta1, "in [0, 1)");
     require(beta2 >= 0.0 && beta2 < 1.0, where, "beta2", beta2, "in [0, 1)");
     require(eps >= 0.0 && std::isfinite(eps), where, "eps", eps, ">= 0 and finite");
-    require(weight_decay >= 0.0 && std::isfinite(weight_decay), where, "weight_decay",
-            weight_decay, ">= 0 and finite");
+    require(weight_decay >= 0.0 && std::isfinite(weight_decay), where, "weight_decay", weight_decay,
+            ">= 0 and finite");
     require(!params_.empty(), where, "number of parameters", 0, ">= 1");
     build_slots(where, decay);
   }
@@ -187,8 +187,7 @@ class AdamBase {
   // precedes the step), sqrt(v) goes into a stack buffer with an IEEE vector sqrt, pass 2
   // updates p. Every element sees exactly the scalar operation sequence of the file comment;
   // the split only lets the compiler vectorise (std::sqrt's errno path would block it).
-  void update(AdamRule rule, const ParamRef<T>& ref, T* m, T* v, std::int64_t t,
-              double wd) const {
+  void update(AdamRule rule, const ParamRef<T>& ref, T* m, T* v, std::int64_t t, double wd) const {
     const Index n = ref.size();
     T* p = ref.value;
     const T* g = ref.grad;
@@ -220,7 +219,8 @@ class AdamBase {
       }
       sqrt_block(vb, root, len);
       if (!hf) {
-        for (Index j = 0; j < len; ++j) pb[j] = pb[j] + c.neg_step * mb[j] / (root[j] / c.sqrt_bc2 + c.eps);
+        for (Index j = 0; j < len; ++j)
+          pb[j] = pb[j] + c.neg_step * mb[j] / (root[j] / c.sqrt_bc2 + c.eps);
       } else {
         for (Index j = 0; j < len; ++j) pb[j] = pb[j] + c.neg_step * mb[j] / (root[j] + c.eps);
         if (wd > 0.0)
@@ -309,13 +309,13 @@ class AdamBase {
   }
 
   std::string cls_;
-  std::vector<ParamRef<T>> params_;        // update order, repeats included
-  std::vector<std::size_t> slot_;          // entry -> state slot
-  std::vector<char> decay_;                // entry -> weight decay on/off
-  std::vector<std::size_t> state_param_;   // slot -> first entry using it
-  std::vector<Index> offset_;              // slot -> offset into m_, v_
-  std::vector<std::int64_t> state_step_;   // slot -> its own step count
-  Vec<T> m_, v_;                           // (sum of distinct parameter sizes)
+  std::vector<ParamRef<T>> params_;       // update order, repeats included
+  std::vector<std::size_t> slot_;         // entry -> state slot
+  std::vector<char> decay_;               // entry -> weight decay on/off
+  std::vector<std::size_t> state_param_;  // slot -> first entry using it
+  std::vector<Index> offset_;             // slot -> offset into m_, v_
+  std::vector<std::int64_t> state_step_;  // slot -> its own step count
+  Vec<T> m_, v_;                          // (sum of distinct parameter sizes)
   double lr_, beta1_, beta2_, eps_, wd_;
   std::int64_t steps_ = 0;
 };

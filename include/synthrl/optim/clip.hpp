@@ -61,8 +61,10 @@ T clip_grad_norm(const std::vector<ParamRef<T>>& params, double max_norm) {
         culprit = "'" + p.name + "'";
         break;
       }
-    fail<NumericalError>("clip_grad_norm", "total gradient norm is not finite; first non-finite "
-                                           "gradient " + culprit,
+    fail<NumericalError>("clip_grad_norm",
+                         "total gradient norm is not finite; first non-finite "
+                         "gradient " +
+                             culprit,
                          total, "a finite number");
   }
   const T coef = static_cast<T>(max_norm) / (total + static_cast<T>(1e-6));

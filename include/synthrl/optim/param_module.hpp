@@ -17,6 +17,8 @@ struct ParamVisitorProbe {
 
 /// A type with `template <class F> void visit_params(F&& f)` (see nn/params.hpp).
 template <class M>
-concept ParamModule = requires(M& m, detail::ParamVisitorProbe f) { m.visit_params(f); };
+concept ParamModule = requires(M& m, detail::ParamVisitorProbe f) {
+  m.visit_params(f);
+};
 
 }  // namespace synthrl

@@ -6,8 +6,8 @@
 /// optimiser step, so the first update uses factor(0).
 ///
 ///   constant              factor(k) = 1
-///   warmup_constant(W)    factor(k) = min((k + 1) / W, 1)            LambdaLR of the DT fine-tuning
-///   linear_warmup_decay   factor(k) = k / max(1, W)                  for k < W
+///   warmup_constant(W)    factor(k) = min((k + 1) / W, 1)            LambdaLR of the DT
+///   fine-tuning linear_warmup_decay   factor(k) = k / max(1, W)                  for k < W
 ///     (W, N)                        = max(0, (N - k) / max(1, N - W)) otherwise
 ///                         (transformers.get_linear_schedule_with_warmup; factor(0) = 0)
 ///   cosine_warmup         factor(k) = k / max(1, W)                  for k < W
@@ -91,9 +91,8 @@ class LrSchedule {
       case Kind::CosineWarmup: {
         if (k < warmup_)
           return static_cast<double>(k) / static_cast<double>(std::max<std::int64_t>(1, warmup_));
-        const double progress =
-            static_cast<double>(k - warmup_) /
-            static_cast<double>(std::max<std::int64_t>(1, total_ - warmup_));
+        const double progress = static_cast<double>(k - warmup_) /
+                                static_cast<double>(std::max<std::int64_t>(1, total_ - warmup_));
         return std::max(0.0, 0.5 * (1.0 + std::cos(std::numbers::pi * cycles_ * 2.0 * progress)));
       }
     }
@@ -122,8 +121,7 @@ class LrSchedule {
 
 /// Sets `opt`'s learning rate for the update with index `step` (call before `opt.step()`).
 template <class Optimizer>
-void apply_schedule(Optimizer& opt, const LrSchedule& schedule, double base_lr,
-                    std::int64_t step) {
+void apply_schedule(Optimizer& opt, const LrSchedule& schedule, double base_lr, std::int64_t step) {
   opt.set_lr(schedule.lr(base_lr, step));
 }
 

@@ -65,8 +65,9 @@ inline h5::File open(const std::string& path) {
     throw IoError(std::string(where) + ": cannot open checkpoint (" + e.what() + ")");
   }
   if (!f->root().has_attr("synthrl_checkpoint"))
-    fail<DataError>(where, "'" + path + "' is an HDF5 file but not a synthrl checkpoint "
-                           "(no 'synthrl_checkpoint' attribute)");
+    fail<DataError>(where, "'" + path +
+                               "' is an HDF5 file but not a synthrl checkpoint "
+                               "(no 'synthrl_checkpoint' attribute)");
   const auto version = f->root().read_attr<std::int64_t>("synthrl_checkpoint");
   if (version != kFormatVersion)
     fail<DataError>(where, "format version of '" + path + "'", version, kFormatVersion);
@@ -79,8 +80,8 @@ inline void check_kind(std::string_view where, const h5::File& file, const std::
                        const char* kind, h5::Kind h5kind) {
   const h5::Group& root = file.root();
   if (name == kCounters || !root.exists(name))
-    fail<DataError>(where, "missing " + std::string(kind) + " '" + name + "' in '" + file.path() +
-                               "'");
+    fail<DataError>(where,
+                    "missing " + std::string(kind) + " '" + name + "' in '" + file.path() + "'");
   std::string stored = "unknown";
   if (root.kind(name) == h5::Kind::Group) {
     const h5::Group g = root.group(name);
