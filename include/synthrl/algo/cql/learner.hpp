@@ -133,6 +133,7 @@ class CqlLearner {
   Adam<T>& policy_optimizer() { return opt_pi_.front(); }
   Adam<T>& q_optimizer() { return opt_q_.front(); }
   Target& target_rule() { return target_rule_; }
+  const Target& target_rule() const { return target_rule_; }
   Reg& regulariser() { return reg_; }
   /// Safe-Q bound (+inf: off).
   void set_q_max(double q_max) { target_rule_.q_max = q_max; }

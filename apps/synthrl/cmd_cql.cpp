@@ -1,0 +1,301 @@
+// `synthrl pretrain cql` and `synthrl train cql` (CLI.md): forward-dynamics pre-training of the
+// CQL critics on synthetic transitions, and SAC+CQL on an offline dataset with evaluation in
+// the environment. Thin layer over include/synthrl/algo/{cql,pretrain}/.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "parents.hpp"
+#include "synthrl/algo/cql/config.hpp"
+#include "synthrl/algo/cql/learner.hpp"
+#include "synthrl/algo/pretrain/forward_dynamics.hpp"
+#include "synthrl/core/error.hpp"
+#include "synthrl/env/registry.hpp"
+#include "synthrl/io/progress.hpp"
+#include "synthrl/io/run_dir.hpp"
+#include "synthrl/synthetic/csv_io.hpp"
+#include "synthrl/synthetic/transitions.hpp"
+#ifdef SYNTHRL_HAVE_HDF5
+#include "synthrl/algo/cql/run.hpp"
+#include "synthrl/data/format.hpp"
+#include "synthrl/io/checkpoint.hpp"
+#include "synthrl/synthetic/hdf5_io.hpp"
+#endif
+
+namespace {
+using synthrl::Index;
+using synthrl::InvalidArgument;
+
+[[noreturn]] void bad(const std::string& cmd, const std::string& flag, const std::string& got,
+                      const std::string& expected) {
+  throw InvalidArgument(cmd + ": " + flag + " (got " + got + ", expected " + expected + ")");
+}
+
+std::vector<Index> parse_hidden(const std::string& cmd, const std::string& s) {
+  std::vector<Index> out;
+  std::stringstream ss(s);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    try {
+      std::size_t used = 0;
+      const long v = std::stol(cell, &used);
+      if (used != cell.size() || v < 1) throw std::invalid_argument("");
+      out.push_back(v);
+    } catch (const std::exception&) {
+      bad(cmd, "--hidden", "'" + s + "'", "comma-separated positive sizes like 256,256");
+    }
+  }
+  if (out.empty()) bad(cmd, "--hidden", "'" + s + "'", "comma-separated positive sizes like 256,256");
+  return out;
+}
+
+bool ends_with(const std::string& s, const std::string& suf) {
+  return s.size() >= suf.size() && s.compare(s.size() - suf.size(), suf.size(), suf) == 0;
+}
+
+struct PretrainOpts {
+  std::string data, env, out;
+  Index obs_dim = 0, act_dim = 0, states = 0, actions = 0;
+  std::int64_t updates = 100'000, log_every = 5000;
+  Index batch = 256;
+  std::uint64_t seed = 0;
+  int threads = 2;
+  std::string hidden = "256,256";
+  bool resume = false;
+};
+
+struct TrainOpts {
+  std::string dataset, env, init, out, hidden = "256,256";
+  std::int64_t updates = 1'000'000, eval_every = 5000;
+  Index eval_episodes = 10, batch = 256, n_actions = 3;
+  double min_q_weight = 5.0;
+  std::uint64_t seed = 0;
+  bool safe_q = true, resume = false, keep_optimizer = false;
+  int threads = 2;
+};
+
+#ifdef SYNTHRL_HAVE_HDF5
+void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
+  const std::string cmd = "pretrain cql";
+  synthrl::CqlConfig cfg;
+  if (!o.env.empty()) {
+    const synthrl::EnvInfo info = synthrl::env_info(o.env);
+    cfg.obs_dim = info.obs_dim;
+    cfg.act_dim = info.act_dim;
+    if (o.obs_dim && o.obs_dim != info.obs_dim)
+      bad(cmd, "--obs-dim", std::to_string(o.obs_dim), std::to_string(info.obs_dim) + " (the env's)");
+    if (o.act_dim && o.act_dim != info.act_dim)
+      bad(cmd, "--act-dim", std::to_string(o.act_dim), std::to_string(info.act_dim) + " (the env's)");
+  } else {
+    if (o.obs_dim < 1 || o.act_dim < 1)
+      bad(cmd, "--env or --obs-dim/--act-dim", "neither", "an environment name or both dimensions");
+    cfg.obs_dim = o.obs_dim;
+    cfg.act_dim = o.act_dim;
+  }
+  cfg.critic_hidden = parse_hidden(cmd, o.hidden);
+  cfg.seed = o.seed;
+  cfg.threads = o.threads;
+  cfg.validate(cmd);
+  synthrl::TransitionData td;
+  if (ends_with(o.data, ".csv")) td = synthrl::read_transition_csv(o.data);
+  else if (ends_with(o.data, ".h5") || ends_with(o.data, ".hdf5")) td = synthrl::read_transition_hdf5(o.data);
+  else bad(cmd, "--data", "'" + o.data + "'", "a .csv, .h5 or .hdf5 transitions file");
+  if (td.states.empty()) throw synthrl::DataError(cmd + ": no transitions in '" + o.data + "'");
+  std::int32_t max_s = 0, max_a = 0;
+  for (std::size_t i = 0; i < td.states.size(); ++i) {
+    max_s = std::max({max_s, td.states[i], td.next_states[i]});
+    max_a = std::max(max_a, td.actions[i]);
+  }
+  const Index S = o.states ? o.states : max_s + 1, A = o.actions ? o.actions : max_a + 1;
+  const synthrl::IndexTables tables(S, A, cfg.obs_dim, cfg.act_dim, 0);
+
+  synthrl::RunDir run(o.out, o.resume);
+  synthrl::Rng init_rng(cfg.seed, 1);  // the same stream `train cql` initialises critics from
+  synthrl::CqlLearner<float> agent(cfg, init_rng);
+  synthrl::ForwardDynamicsConfig pc;
+  pc.batch = o.batch;
+  pc.updates = o.updates;
+  pc.seed = o.seed;
+  pc.threads = o.threads;
+  synthrl::IndexedTransitions data{td.states, td.actions, td.next_states, &tables.states(),
+                                   &tables.actions()};
+  synthrl::ForwardDynamicsPretrainer<float> pre(agent.critic(0), agent.critic(1),
+                                                agent.q_optimizer(), data, pc);
+  synthrl::JsonObject config = cfg.to_json();
+  config.set("algorithm", "cql_forward_dynamics")
+      .set("data", o.data)
+      .set("env", o.env)
+      .set("states", static_cast<std::int64_t>(S))
+      .set("actions", static_cast<std::int64_t>(A))
+      .set("transitions", static_cast<std::int64_t>(td.states.size()))
+      .set("pretrain_updates", o.updates)
+      .set("pretrain_batch", static_cast<std::int64_t>(o.batch))
+      .set("version", synthrl::kVersion);
+  const auto ckpt = run.checkpoint_path();
+  auto save = [&] {
+    synthrl::CheckpointWriter w(ckpt.string());
+    w.add_module("qf1", agent.critic(0));
+    w.add_module("qf2", agent.critic(1));
+    w.add_optimizer("qf_opt", agent.q_optimizer());
+    w.add_rng("rng", pre.rng());
+    w.set_counter("update", pre.updates());
+    w.set_attr("config", config.dump());
+    w.set_attr("kind", "cql_pretrain");
+    w.commit();
+  };
+  if (o.resume && std::filesystem::exists(ckpt)) {
+    synthrl::CheckpointReader r(ckpt.string());
+    r.load_module("qf1", agent.critic(0));
+    r.load_module("qf2", agent.critic(1));
+    r.load_optimizer("qf_opt", agent.q_optimizer());
+    r.load_rng("rng", pre.rng());
+    pre.set_updates(r.counter("update"));
+    run.truncate_after(pre.updates());
+  } else {
+    run.write_config(config);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const double base = run.rows().empty() ? 0.0 : run.rows().back().seconds;
+  auto secs = [&] { return base + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  synthrl::ProgressBar bar("pretrain cql", o.updates, !ctx.quiet);
+  double acc = 0;
+  std::int64_t n = 0;
+  while (pre.updates() < o.updates) {
+    acc += pre.step();
+    ++n;
+    if (pre.updates() % o.log_every == 0 || pre.updates() == o.updates) {
+      synthrl::ProgressRow row;
+      row.update = pre.updates();
+      row.seconds = secs();
+      row.values.emplace_back("loss", acc / static_cast<double>(n));
+      bar.update(pre.updates(), "loss " + std::to_string(acc / static_cast<double>(n)));
+      acc = 0;
+      n = 0;
+      run.append(std::move(row));
+      if (pre.updates() == o.updates) synthrl::reset_q_head_steps(agent.q_optimizer());
+      save();
+    }
+  }
+  bar.finish();
+  synthrl::JsonObject extra;
+  extra.set("algorithm", "cql_forward_dynamics").set("seed", o.seed);
+  run.write_summary(pre.updates(), secs(), extra, "loss");
+  nlohmann::json j;
+  j["run_dir"] = o.out;
+  j["updates"] = pre.updates();
+  j["final_loss"] = run.rows().empty() ? 0.0 : run.final_of("loss");
+  j["seconds"] = secs();
+  j["updates_per_second"] = secs() > 0 ? static_cast<double>(o.updates) / secs() : 0.0;
+  ctx.emit(j);
+}
+
+void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
+  const std::string cmd = "train cql";
+  synthrl::AnyEnv env = synthrl::make_env(o.env);
+  synthrl::CqlConfig cfg;
+  cfg.obs_dim = env.obs_dim();
+  cfg.act_dim = env.act_dim();
+  cfg.critic_hidden = cfg.actor_hidden = parse_hidden(cmd, o.hidden);
+  cfg.batch = o.batch;
+  cfg.cql_n_actions = o.n_actions;
+  cfg.min_q_weight = o.min_q_weight;
+  cfg.updates = o.updates;
+  cfg.eval_every = o.eval_every;
+  cfg.eval_episodes = o.eval_episodes;
+  cfg.seed = o.seed;
+  cfg.safe_q = o.safe_q;
+  cfg.threads = o.threads;
+  cfg.validate(cmd);
+  if (o.init.empty() && o.keep_optimizer)
+    bad(cmd, "--keep-optimizer", "set", "--init as well");
+  std::string init = o.init;
+  if (!init.empty() && std::filesystem::is_directory(init)) init = (std::filesystem::path(init) / "checkpoint.h5").string();
+  if (!init.empty() && !std::filesystem::exists(init)) bad(cmd, "--init", "'" + o.init + "'", "an existing checkpoint");
+  const synthrl::Dataset ds = synthrl::load_dataset(o.dataset);
+  if (ds.obs_dim() != cfg.obs_dim || ds.act_dim() != cfg.act_dim)
+    bad(cmd, "--dataset", "obs/act dims " + std::to_string(ds.obs_dim()) + "/" + std::to_string(ds.act_dim()),
+        std::to_string(cfg.obs_dim) + "/" + std::to_string(cfg.act_dim) + " (env '" + o.env + "')");
+  const auto data = synthrl::make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+  synthrl::RunDir run(o.out, o.resume);
+  synthrl::CqlRunOptions ro;
+  ro.env_name = o.env;
+  ro.dataset = o.dataset;
+  ro.resume = o.resume;
+  ro.init_checkpoint = init;
+  ro.init_keep_optimizer = o.keep_optimizer;
+  auto bar = std::make_shared<synthrl::ProgressBar>("train cql", o.updates, !ctx.quiet);
+  ro.on_eval = [bar](std::int64_t u, double score) { bar->update(u, "score " + std::to_string(score)); };
+  synthrl::JsonObject summary;
+  try {
+    summary = synthrl::run_cql<float>(cfg, data, env, run, ro);
+  } catch (const synthrl::NumericalError& e) {
+    throw synthrl::NumericalError(std::string(e.what()) + "; the last good checkpoint is " +
+                                  run.checkpoint_path().string());
+  }
+  bar->finish();
+  std::cout << summary.dump() << std::endl;
+}
+#endif
+
+void setup(CLI::App& app, synthrl::app::Context& ctx) {
+  auto po = std::make_shared<PretrainOpts>();
+  CLI::App* pre = synthrl::app::pretrain_command(app)->add_subcommand(
+      "cql", "Forward-dynamics pre-training of both CQL critics on synthetic transitions");
+  pre->add_option("--data", po->data, "Transitions file (.csv or .h5 from `generate transitions`)")->required();
+  pre->add_option("--env", po->env, "Environment whose obs/act dims the vectors take");
+  pre->add_option("--obs-dim", po->obs_dim, "State vector dimension (without --env)")->check(CLI::PositiveNumber);
+  pre->add_option("--act-dim", po->act_dim, "Action vector dimension (without --env)")->check(CLI::PositiveNumber);
+  pre->add_option("--states", po->states, "Number of state ids of the tables (default: max id + 1)")->check(CLI::PositiveNumber);
+  pre->add_option("--actions", po->actions, "Number of action ids of the tables (default: max id + 1)")->check(CLI::PositiveNumber);
+  pre->add_option("--updates", po->updates, "Pre-training updates")->capture_default_str()->check(CLI::NonNegativeNumber);
+  pre->add_option("--batch", po->batch, "Batch size")->capture_default_str()->check(CLI::PositiveNumber);
+  pre->add_option("--log-every", po->log_every, "Updates per progress row")->capture_default_str()->check(CLI::PositiveNumber);
+  pre->add_option("--hidden", po->hidden, "Critic hidden sizes")->capture_default_str();
+  pre->add_option("--seed", po->seed, "Seed (critic init stream shared with `train cql`)")->capture_default_str();
+  pre->add_option("--threads", po->threads, "1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
+  pre->add_option("--out", po->out, "Run directory")->required();
+  pre->add_flag("--resume", po->resume, "Continue from RUN_DIR/checkpoint.h5");
+  pre->callback([po, &ctx] {
+#ifdef SYNTHRL_HAVE_HDF5
+    run_pretrain(*po, ctx);
+#else
+    (void)ctx;
+    throw synthrl::IoError("pretrain cql: this build has no HDF5 (checkpoints need it)");
+#endif
+  });
+
+  auto to = std::make_shared<TrainOpts>();
+  CLI::App* tr = synthrl::app::train_command(app)->add_subcommand(
+      "cql", "SAC+CQL on an offline dataset, evaluated in the environment");
+  tr->add_option("--dataset", to->dataset, "D4RL/Minari dataset file")->required();
+  tr->add_option("--env", to->env, "Environment (registry name or D4RL dataset name)")->required();
+  tr->add_option("--init", to->init, "Pre-trained critics: RUN_DIR or RUN_DIR/checkpoint.h5");
+  tr->add_flag("--keep-optimizer", to->keep_optimizer, "With --init: keep the Q optimiser moments");
+  tr->add_option("--updates", to->updates, "Updates")->capture_default_str()->check(CLI::NonNegativeNumber);
+  tr->add_option("--eval-every", to->eval_every, "Updates between evaluations")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--eval-episodes", to->eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::NonNegativeNumber);
+  tr->add_option("--batch", to->batch, "Batch size")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--hidden", to->hidden, "Hidden sizes of critics and actor")->capture_default_str();
+  tr->add_option("--cql-n-actions", to->n_actions, "Sampled actions of each kind")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--min-q-weight", to->min_q_weight, "CQL weight")->capture_default_str()->check(CLI::NonNegativeNumber);
+  tr->add_option("--seed", to->seed, "Seed")->capture_default_str();
+  tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at 100 x max reward (default on)");
+  tr->add_option("--threads", to->threads, "1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
+  tr->add_option("--out", to->out, "Run directory")->required();
+  tr->add_flag("--resume", to->resume, "Continue from RUN_DIR/checkpoint.h5");
+  tr->callback([to, &ctx] {
+#ifdef SYNTHRL_HAVE_HDF5
+    run_train(*to, ctx);
+#else
+    (void)ctx;
+    throw synthrl::IoError("train cql: this build has no HDF5 (datasets need it)");
+#endif
+  });
+}
+}  // namespace
+SYNTHRL_REGISTER_COMMAND(cql, setup)
