@@ -28,6 +28,8 @@
 /// each occurrence applies a full update in list order, advancing the shared step count, exactly
 /// like torch 1.13's per-tensor `state['step']` (and transformers' integer step). For distinct
 /// tensors the per-tensor count equals `steps()`, the number of `step()` calls.
+/// Step counts are int64; torch keeps them in a float32 tensor, which is the same number up to
+/// 2^24 = 16.7M increments (the reference runs stay below 2.1M).
 
 #include <algorithm>
 #include <cmath>
