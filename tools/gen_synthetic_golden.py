@@ -14,6 +14,7 @@ Output format (plain text, one block per case):
     row <i> <ids...>          the first few rows in full
     end
 """
+import hashlib
 import math
 import os
 import sys
@@ -97,8 +98,10 @@ def mc_cases():
     # The reference test file: seed 666, V=100, n=1, tau=1, L=1024, batch 256, 8 workers, iteration 0.
     t = time.time()
     ref = mc_iteration(100, 1, 1.0, 1024, 256, 8, 0)
+    csv = "".join(",".join(str(int(x)) for x in r) + "\n" for r in ref)
     text.append(block("mc", dict(states=100, order=1, temperature=1.0, streams=8, batch=256,
-                                 length=1024, first_iteration=0, iterations=1, seed=666), ref, 3))
+                                 length=1024, first_iteration=0, iterations=1, seed=666), ref, 3,
+                      extra=["csv_md5 " + hashlib.md5(csv.encode()).hexdigest()]))
     print(f"mc reference config: {time.time() - t:.1f}s", file=sys.stderr)
     # The grid: n in {1,2,5}, V in {10,100,1000}, tau in {0.1,1,10}, W in {1,8}; two iterations
     # (0 and 1) of 16 sequences of 128 tokens each.

@@ -1,1 +1,14 @@
-synthrl_add_test(test_synthetic SOURCES test_tokens.cpp test_transitions.cpp)
+set(_libs)
+if(TARGET synthrl::hdf5)
+  set(_libs synthrl::hdf5)
+endif()
+synthrl_add_test(test_synthetic SOURCES test_tokens.cpp test_transitions.cpp test_fast_io.cpp
+                 LIBS ${_libs} LABELS synthetic)
+
+# The `synthrl generate` program: reference bits, exit codes, no partial files.
+if(SYNTHRL_BUILD_APPS)
+  add_test(NAME synthetic.cli_generate
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_generate.sh $<TARGET_FILE:synthrl_app>
+                   ${SYNTHRL_TEST_DATA_DIR}/synthetic)
+  set_tests_properties(synthetic.cli_generate PROPERTIES LABELS "unit;app;synthetic")
+endif()
