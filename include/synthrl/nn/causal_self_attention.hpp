@@ -30,6 +30,7 @@
 /// never influence unpadded positions, so outputs and gradients at unpadded positions agree
 /// with HF.
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <limits>
@@ -37,6 +38,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/gemm.hpp"
 #include "synthrl/nn/dropout.hpp"
 #include "synthrl/nn/gpt_config.hpp"
 #include "synthrl/nn/init.hpp"
@@ -99,10 +101,16 @@ class CausalSelfAttention {
         Strided dq(dqkv_.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
         Strided dk(dqkv_.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
         Strided dv(dqkv_.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
-        const auto pd = Pd.middleRows(a0, L);
         const auto p = att_.middleRows(a0, L);
-        dv.noalias() = pd.template triangularView<Eigen::Lower>().transpose() * dy;
-        dP_.noalias() = dy * v.transpose();  // dPd (T, T); only j <= i is used
+        dv.setZero();
+        for (Index i0 = 0; i0 < L; i0 += kBlock) {
+          const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
+          const auto pd = Pd.block(a0 + i0, 0, n, i1);
+          detail::gemm(ws_, dv.topRows(i1), pd.transpose(), dy.middleRows(i0, n), T(1), true);
+          // dPd rows [i0, i1), keys [0, i1); entries above the diagonal are cleared below.
+          detail::gemm(ws_, dP_.block(i0, 0, n, i1), dy.middleRows(i0, n),
+                       v.topRows(i1).transpose(), T(1), false);
+        }
         for (Index i = 0; i < L; ++i) {
           auto dpi = dP_.row(i).head(i + 1);
           if (dropped) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
@@ -111,8 +119,13 @@ class CausalSelfAttention {
           dpi.array() = scale * pi.array() * (dpi.array() - dot);
           dP_.row(i).tail(L - i - 1).setZero();
         }
-        dq.noalias() = dP_.template triangularView<Eigen::Lower>() * k;
-        dk.noalias() = dP_.template triangularView<Eigen::Lower>().transpose() * q;
+        dk.setZero();
+        for (Index i0 = 0; i0 < L; i0 += kBlock) {
+          const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
+          const auto ds = dP_.block(i0, 0, n, i1);
+          detail::gemm(ws_, dq.middleRows(i0, n), ds, k.topRows(i1), T(1), false);
+          detail::gemm(ws_, dk.topRows(i1), ds.transpose(), q.middleRows(i0, n), T(1), true);
+        }
       }
     return c_attn_.backward(dqkv_);
   }
@@ -144,6 +157,8 @@ class CausalSelfAttention {
   const Mat<T>& probabilities() const { return att_; }
 
  private:
+  /// Query rows per causal block: rows [r0, r0 + kBlock) multiply keys [0, r0 + kBlock) only.
+  static constexpr Index kBlock = 64;
   using Stride = Eigen::OuterStride<>;
   using Strided = Eigen::Map<Mat<T>, 0, Stride>;
   using CStrided = Eigen::Map<const Mat<T>, 0, Stride>;
@@ -184,7 +199,12 @@ class CausalSelfAttention {
         const CStrided q(qkv.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
         const CStrided k(qkv.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
         auto S = att_.middleRows(a0, L);  // (T, T)
-        S.noalias() = q * k.transpose();
+        // Causal blocking: query rows [r0, r1) only need keys [0, r1).
+        for (Index r0 = 0; r0 < L; r0 += kBlock) {
+          const Index r1 = std::min(L, r0 + kBlock);
+          detail::gemm(ws_, S.block(r0, 0, r1 - r0, r1), q.middleRows(r0, r1 - r0),
+                       k.topRows(r1).transpose(), T(1), false);
+        }
         for (Index i = 0; i < L; ++i) {
           auto s = S.row(i).head(i + 1).array();
           if (mask && i >= first_real) {
@@ -210,7 +230,11 @@ class CausalSelfAttention {
         const Index r0 = b * L, a0 = (b * H_ + h) * L;
         const CStrided v(qkv.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
         Strided y(Y_.data() + r0 * C + h * D, L, D, Stride(C));
-        y.noalias() = Pd.middleRows(a0, L).template triangularView<Eigen::Lower>() * v;
+        for (Index i0 = 0; i0 < L; i0 += kBlock) {
+          const Index i1 = std::min(L, i0 + kBlock);
+          detail::gemm(ws_, y.middleRows(i0, i1 - i0), Pd.block(a0 + i0, 0, i1 - i0, i1),
+                       v.topRows(i1), T(1), false);
+        }
       }
     return resid_drop_.forward(c_proj_.forward(Y_));
   }
@@ -223,6 +247,7 @@ class CausalSelfAttention {
   Mat<T> Y_;     // (B*T, C) attention output before c_proj
   Mat<T> dqkv_;  // (B*T, 3C)
   Mat<T> dP_;    // (T, T) scratch: dPd, then dS
+  detail::GemmWorkspace<T> ws_;  // GEMM packing buffers, reused
   RowVec<T> pad_, keep_;  // (1, T) key mask of one sequence: additive (0/-inf), factor (1/0)
 };
 

@@ -7,6 +7,7 @@
 ///   backward: dW += dy^T x                (from y = x W^T)
 ///             db += sum_rows(dy)          (from + b)
 ///             dx  = dy W                  (overwritten)
+/// Products run through detail::gemm (Eigen's kernel with buffers kept between calls).
 
 #include <cmath>
 #include <concepts>
@@ -14,6 +15,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/gemm.hpp"
 #include "synthrl/nn/init.hpp"
 
 namespace synthrl {
@@ -41,7 +43,8 @@ class Linear {
   const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
     check_cols("Linear::forward", "x", x, W_.cols());
     x_ = x;
-    y_.noalias() = x_ * W_.transpose();
+    y_.resize(x.rows(), W_.rows());
+    detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false);
     if (has_bias_) y_.rowwise() += b_;
     return y_;
   }
@@ -50,10 +53,11 @@ class Linear {
   const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
     require_forwarded("Linear::backward", y_);
     check_same_shape("Linear::backward", "dy", dy, y_);
-    dW_.noalias() += dy.transpose() * x_;
+    detail::gemm(ws_, dW_, dy.transpose(), x_, T(1), true);
     if (has_bias_)
       for (Index i = 0; i < dy.rows(); ++i) db_ += dy.row(i);
-    dx_.noalias() = dy * W_;
+    dx_.resize(dy.rows(), W_.cols());
+    detail::gemm(ws_, dx_, dy, W_, T(1), false);
     return dx_;
   }
 
@@ -95,6 +99,7 @@ class Linear {
   Mat<T> W_, dW_;       // (out, in)
   RowVec<T> b_, db_;    // (1, out), empty without bias
   Mat<T> x_, y_, dx_;   // (N, in), (N, out), (N, in)
+  detail::GemmWorkspace<T> ws_;  // GEMM packing buffers, reused
 };
 
 }  // namespace synthrl
