@@ -177,11 +177,19 @@ class MarkovChain {
     check_shape("MarkovChain::generate_iteration", "out", out, cfg_.batch, cfg_.length);
     require(itr >= 0, "MarkovChain::generate_iteration", "iteration", itr, ">= 0");
     const Index W = cfg_.streams, Bw = cfg_.batch / W;
-    const Index units = Policy::kExact ? W : cfg_.batch;
+    const Index units = Policy::kExact ? W : (cfg_.batch + kGroup - 1) / kGroup;
     auto work = [&](int thread) {
       for (Index u = thread; u < units; u += cfg_.threads) {
-        if constexpr (Policy::kExact) exact_worker(itr, u, out, u * Bw, Bw, thread);
-        else fast_sequence(itr * cfg_.batch + u, out, u, thread);
+        if constexpr (Policy::kExact) {
+          exact_worker(itr, u, out, u * Bw, Bw, thread);
+        } else {
+          const Index r0 = u * kGroup, m = std::min(kGroup, cfg_.batch - r0);
+          if (m == kGroup && cfg_.order == 1 && rows_.dense()) {
+            fast_group(itr * cfg_.batch + r0, out, r0, thread);
+          } else {
+            for (Index r = r0; r < r0 + m; ++r) fast_sequence(itr * cfg_.batch + r, out, r, thread);
+          }
+        }
       }
     };
     const int T = static_cast<int>(std::min<Index>(cfg_.threads, units));
@@ -233,6 +241,26 @@ class MarkovChain {
         out(row0 + b, i) = detail::multinomial1(rows_.get(ctx, k, thread), V, bits);
       }
     }
+  }
+
+  static constexpr Index kGroup = 4;  // fast mode: sequences sampled in lock-step (latency hiding)
+
+  // kGroup sequences s0.. of a dense first-order chain, interleaved; identical to
+  // fast_sequence() on each of them.
+  void fast_group(Index s0, Eigen::Ref<TokenMat>& out, Index row0, int thread) {
+    const Index L = cfg_.length;
+    const auto V = static_cast<std::uint64_t>(cfg_.states);
+    Rng rng[kGroup];
+    std::int32_t* x[kGroup];
+    for (Index g = 0; g < kGroup; ++g) {
+      rng[g] = Rng(cfg_.seed ^ kFastTag, static_cast<std::uint64_t>(s0 + g));
+      x[g] = &out(row0 + g, 0);
+      x[g][0] = alias_draw(alias0_.data(), V, rng[g].bits());
+    }
+    const AliasEntry* rows = rows_.get(x[0], 1, thread) - static_cast<Index>(x[0][0]) * cfg_.states;
+    for (Index i = 1; i < L; ++i)
+      for (Index g = 0; g < kGroup; ++g)
+        x[g][i] = alias_draw(rows + static_cast<Index>(x[g][i - 1]) * cfg_.states, V, rng[g].bits());
   }
 
   void fast_sequence(Index s, Eigen::Ref<TokenMat>& out, Index row, int thread) {
