@@ -31,11 +31,12 @@ struct DtEvalResult {
 
 /// Runs `episodes` conditioned episodes of `model` in `env`.
 /// `mean`, `std`: the training data's state statistics (S); `context`: K;
-/// `target`: the return to condition on; `rtg_scale`: the training scale.
+/// `target`: the return to condition on; `rtg_scale`: the training scale; `action_scale`
+/// (A, optional): the env receives model action * action_scale (the model works in [-1, 1]).
 template <class Model, Environment E>
 DtEvalResult evaluate_dt(Model& model, E& env, const Vec<double>& mean, const Vec<double>& std,
                          Index context, double target, double rtg_scale, Index episodes,
-                         std::uint64_t seed) {
+                         std::uint64_t seed, const Vec<double>& action_scale = Vec<double>()) {
   using T = typename Model::Scalar;
   constexpr const char* kWhere = "evaluate_dt";
   const Index S = env.obs_dim(), A = env.act_dim();
@@ -45,6 +46,8 @@ DtEvalResult evaluate_dt(Model& model, E& env, const Vec<double>& mean, const Ve
   require(context >= 1, kWhere, "context", context, ">= 1");
   require(episodes >= 1, kWhere, "episodes", episodes, ">= 1");
   check_positive(kWhere, "rtg_scale", rtg_scale);
+  require(action_scale.size() == 0 || action_scale.size() == A, kWhere, "action_scale size",
+          action_scale.size(), A);
   const Index H = env.max_steps();
   require(H <= model.config().max_timestep, kWhere, "env horizon", H,
           "<= the model's timestep table " + std::to_string(model.config().max_timestep));
@@ -79,7 +82,9 @@ DtEvalResult evaluate_dt(Model& model, E& env, const Vec<double>& mean, const Ve
         batch.mask(pad + k) = T(1);
       }
       const Mat<T>& pred = model.forward(batch);
-      for (Index j = 0; j < A; ++j) action(j) = static_cast<double>(pred(context - 1, j));
+      for (Index j = 0; j < A; ++j)
+        action(j) = static_cast<double>(pred(context - 1, j)) *
+                    (action_scale.size() ? action_scale(j) : 1.0);
       actions.row(t) = pred.row(context - 1);
       StepResult r = env.step(as_span(action));
       ret += r.reward;

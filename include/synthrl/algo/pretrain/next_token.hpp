@@ -85,6 +85,41 @@ class TokenRows {
   std::int64_t cursor_ = 0;
 };
 
+/// Batches of `batch` sequences pulled straight from a generator ("online" mode). `Gen` has
+/// `next(Eigen::Ref<TokenMat>)` (next-token data) or `next(Ref<TokenMat> x, Ref<TokenMat> y)`
+/// (Identity / Mapping tasks) and `seek(sequence)`, like the synthetic sources.
+template <class Gen>
+class StreamBatches {
+ public:
+  static constexpr bool kTargets =
+      requires(Gen& g, Eigen::Ref<TokenMat> x) { g.next(x, x); };
+
+  StreamBatches(Gen& gen, Index batch, Index length) : gen_(gen), batch_(batch), length_(length) {
+    require(batch >= 1, "StreamBatches::StreamBatches", "batch", batch, ">= 1");
+    require(length >= 1, "StreamBatches::StreamBatches", "length", length, ">= 1");
+  }
+  bool has_targets() const { return kTargets; }
+  Index length() const { return length_; }
+  /// Positions the generator after `batches_done` batches (resuming).
+  void seek(std::int64_t batches_done) { gen_.seek(static_cast<Index>(batches_done * batch_)); }
+
+  void next(TokenMat& tokens, TokenMat* targets) {
+    tokens.resize(batch_, length_);
+    if constexpr (kTargets) {
+      TokenMat& y = targets ? *targets : scratch_;
+      y.resize(batch_, length_);
+      gen_.next(tokens, y);
+    } else {
+      gen_.next(tokens);
+    }
+  }
+
+ private:
+  Gen& gen_;
+  Index batch_, length_;
+  TokenMat scratch_;
+};
+
 /// Numbers of next-token pre-training (defaults: the paper's).
 struct NextTokenConfig {
   double lr = 3e-4;

@@ -1,0 +1,256 @@
+#pragma once
+/// @file algo/dt/pretrain_run.hpp
+/// A complete GPT pre-training run in a run directory (CLI.md `synthrl pretrain gpt`):
+///   config.json     every setting
+///   progress.csv    one row per `log_every` updates: update, seconds, loss (mean over the
+///                   window), lr [, val_loss on held-out rows]
+///   checkpoint.h5   model "model" (float32), optimiser "optimizer", Rng "dropout_rng",
+///                   counters "update" and the LM sizes "lm.*" (read by `train dt --init`)
+///   summary.json    final_loss (loss of the last row), updates, seconds
+/// Resuming reloads the checkpoint, seeks the data to the same batch and continues; the result
+/// is bit-identical to an uninterrupted run. Needs `synthrl::hdf5`.
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "synthrl/algo/dt/detail/token_file.hpp"
+#include "synthrl/algo/pretrain/next_token.hpp"
+#include "synthrl/core/version.hpp"
+#include "synthrl/io/checkpoint.hpp"
+#include "synthrl/io/json_writer.hpp"
+#include "synthrl/io/progress.hpp"
+#include "synthrl/io/run_dir.hpp"
+#include "synthrl/nn/gpt_lm.hpp"
+#include "synthrl/synthetic/markov_chain.hpp"
+
+namespace synthrl {
+
+/// Settings of a pre-training run (defaults: the paper's, except the data source).
+struct PretrainRunConfig {
+  std::string out;                 ///< run directory
+  bool resume = false;
+  bool quiet = false;
+  // data: a token file, a text file (bytes), or a streamed Markov chain
+  std::string data;                ///< .csv / .h5 token file (or text file with `text`)
+  bool text = false;
+  bool csv_targets = false;        ///< CSV with input/target line pairs
+  std::optional<MarkovChainConfig> stream;  ///< stream from this chain instead of a file
+  Index holdout = 0;               ///< last rows of a file kept for val_loss
+  // model and optimisation
+  GptLmConfig lm = no_vocab();     ///< vocab 0: from the data; positions = the context
+
+  static GptLmConfig no_vocab() {
+    GptLmConfig c;
+    c.vocab = 0;
+    return c;
+  }
+  Index batch = 64;                ///< sequences per update
+  Index context = 0;               ///< 0: the data's sequence length
+  std::int64_t updates = 20000;
+  std::string schedule = "paper";  ///< "paper" (accelerate quirk, scaled) or "linear"
+  std::int64_t warmup = 10000;     ///< for "linear"
+  std::int64_t decay_to = 80000;   ///< for "linear": lr reaches 0 here
+  NextTokenConfig opt{};
+  std::int64_t log_every = 100;
+  std::int64_t checkpoint_every = 1000;
+};
+
+/// What a finished run reports.
+struct PretrainRunResult {
+  std::int64_t updates = 0;
+  double seconds = 0.0, final_loss = 0.0;
+  std::filesystem::path checkpoint;
+};
+
+/// The LM sizes stored in a pre-training checkpoint.
+inline GptLmConfig read_lm_config(const CheckpointReader& r) {
+  GptLmConfig c;
+  for (const char* k : {"lm.vocab", "lm.positions", "lm.n_embd", "lm.n_layer", "lm.n_head", "lm.n_inner",
+                        "lm.activation"})
+    if (!r.has_counter(k))
+      fail<DataError>("read_lm_config", "'" + r.path() + "' is not a GPT pre-training checkpoint (no counter " +
+                                            k + ")");
+  c.vocab = r.counter("lm.vocab");
+  c.positions = r.counter("lm.positions");
+  c.gpt.n_embd = r.counter("lm.n_embd");
+  c.gpt.n_layer = r.counter("lm.n_layer");
+  c.gpt.n_head = r.counter("lm.n_head");
+  c.gpt.n_inner = r.counter("lm.n_inner");
+  c.gpt.activation = r.counter("lm.activation") == 1 ? Activation::kGelu : Activation::kRelu;
+  return c;
+}
+
+inline void write_lm_config(CheckpointWriter& w, const GptLmConfig& c) {
+  w.set_counter("lm.vocab", c.vocab);
+  w.set_counter("lm.positions", c.positions);
+  w.set_counter("lm.n_embd", c.gpt.n_embd);
+  w.set_counter("lm.n_layer", c.gpt.n_layer);
+  w.set_counter("lm.n_head", c.gpt.n_head);
+  w.set_counter("lm.n_inner", c.gpt.inner());
+  w.set_counter("lm.activation", c.gpt.activation == Activation::kGelu ? 1 : 0);
+}
+
+namespace detail {
+
+template <class Source>
+PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, Source& train,
+                                TokenRows* val, const JsonObject& config_json) {
+  using T = float;
+  RunDir run(cfg.out, cfg.resume);
+  Rng init_rng(cfg.opt.seed, 11);
+  GptLm<T> lm(lmc, init_rng);
+  AdamW<T> opt = make_pretrain_optimizer(lm, cfg.opt);
+  const LrSchedule schedule = cfg.schedule == "paper"
+                                  ? paper_schedule(cfg.updates)
+                                  : LrSchedule::linear_warmup_decay(cfg.warmup, cfg.decay_to);
+  NextTokenTrainer<T> trainer(lm, opt, cfg.opt, schedule);
+  std::int64_t start = 0;
+  double seconds0 = 0.0;
+  if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
+    CheckpointReader r(run.checkpoint_path().string());
+    const GptLmConfig stored = read_lm_config(r);
+    if (stored.vocab != lmc.vocab || stored.positions != lmc.positions)
+      fail<InvalidArgument>("pretrain", "checkpoint vocab/positions", shape_str(stored.vocab, stored.positions),
+                            shape_str(lmc.vocab, lmc.positions));
+    r.load_module("model", lm);
+    r.load_optimizer("optimizer", opt);
+    r.load_rng("dropout_rng", trainer.dropout_rng());
+    start = r.counter("update");
+    if (r.has_counter("milliseconds")) seconds0 = static_cast<double>(r.counter("milliseconds")) / 1000.0;
+    run.truncate_after(start);
+  } else {
+    run.write_config(config_json);
+  }
+  train.seek(start);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  auto save = [&](std::int64_t done) {
+    CheckpointWriter w(run.checkpoint_path().string());
+    w.add_module("model", lm);
+    w.add_optimizer("optimizer", opt);
+    w.add_rng("dropout_rng", trainer.dropout_rng());
+    w.set_counter("update", done);
+    w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
+    write_lm_config(w, lmc);
+    w.set_attr("config", config_json.dump());
+    w.commit();
+  };
+  ProgressBar bar("pretrain gpt", cfg.updates, !cfg.quiet);
+  double window = 0.0;
+  std::int64_t in_window = 0;
+  for (std::int64_t k = start; k < cfg.updates; ++k) {
+    const double lr = schedule.lr(cfg.opt.lr, k);
+    window += static_cast<double>(trainer.step(train));
+    ++in_window;
+    const std::int64_t done = k + 1;
+    if (done % cfg.log_every == 0 || done == cfg.updates) {
+      ProgressRow row;
+      row.update = done;
+      row.seconds = elapsed();
+      row.values = {{"loss", window / static_cast<double>(in_window)}, {"lr", lr}};
+      if (val) {
+        val->seek(0);
+        row.values.emplace_back("val_loss", trainer.evaluate(*val, std::max<Index>(1, val->rows() / cfg.batch)));
+      }
+      run.append(row);
+      window = 0.0;
+      in_window = 0;
+    }
+    if (done % cfg.checkpoint_every == 0 || done == cfg.updates) save(done);
+    bar.update(done, "loss " + std::to_string(run.rows().empty() ? 0.0 : RunDir::value(run.rows().back(), "loss")));
+  }
+  bar.finish();
+  PretrainRunResult res;
+  res.updates = cfg.updates;
+  res.seconds = elapsed();
+  res.final_loss = run.rows().empty() ? std::nan("") : RunDir::value(run.rows().back(), "loss");
+  res.checkpoint = run.checkpoint_path();
+  JsonObject summary;
+  summary.set("final_loss", res.final_loss)
+      .set("updates", res.updates)
+      .set("seconds", res.seconds)
+      .set("checkpoint", run.checkpoint_path().string());
+  detail::write_text_atomic(run.summary_path(), summary.dump(2) + "\n");
+  return res;
+}
+
+}  // namespace detail
+
+/// Runs (or resumes) a pre-training run; see the file header.
+inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
+  constexpr const char* kWhere = "run_pretrain";
+  require(cfg.batch >= 1, kWhere, "batch", cfg.batch, ">= 1");
+  require(cfg.updates >= 1, kWhere, "updates", cfg.updates, ">= 1");
+  require(cfg.log_every >= 1, kWhere, "log_every", cfg.log_every, ">= 1");
+  require(cfg.checkpoint_every >= 1, kWhere, "checkpoint_every", cfg.checkpoint_every, ">= 1");
+  require(cfg.schedule == "paper" || cfg.schedule == "linear", kWhere, "schedule", cfg.schedule,
+          "paper or linear");
+  cfg.opt.validate(kWhere);
+  GptLmConfig lmc = cfg.lm;
+  JsonObject j;
+  j.set("algorithm", "gpt").set("version", kVersion).set("seed", cfg.opt.seed);
+  j.set("batch", static_cast<std::int64_t>(cfg.batch)).set("updates", cfg.updates);
+  j.set("lr", cfg.opt.lr).set("weight_decay", cfg.opt.weight_decay).set("eps", cfg.opt.eps);
+  j.set("schedule", cfg.schedule);
+  if (cfg.schedule == "linear") j.set("warmup", cfg.warmup).set("decay_to", cfg.decay_to);
+  auto finish_json = [&](const GptLmConfig& c) {
+    j.set("vocab", static_cast<std::int64_t>(c.vocab))
+        .set("context", static_cast<std::int64_t>(c.positions))
+        .set("embed", static_cast<std::int64_t>(c.gpt.n_embd))
+        .set("layers", static_cast<std::int64_t>(c.gpt.n_layer))
+        .set("heads", static_cast<std::int64_t>(c.gpt.n_head))
+        .set("inner", static_cast<std::int64_t>(c.gpt.inner()))
+        .set("activation", c.gpt.activation == Activation::kGelu ? "gelu" : "relu")
+        .set("embd_pdrop", c.embd_pdrop)
+        .set("attn_pdrop", c.gpt.attn_pdrop)
+        .set("resid_pdrop", c.gpt.resid_pdrop);
+  };
+  if (cfg.stream) {
+    MarkovChainConfig mc = *cfg.stream;
+    if (cfg.context > 0) mc.length = cfg.context;
+    MarkovChain<> chain(mc);
+    if (lmc.vocab <= 0) lmc.vocab = mc.states;
+    require(lmc.vocab >= mc.states, kWhere, "vocab", lmc.vocab, ">= the chain's states");
+    lmc.positions = mc.length;
+    j.set("data", "stream:mc").set("states", static_cast<std::int64_t>(mc.states))
+        .set("order", static_cast<std::int64_t>(mc.order)).set("temperature", mc.temperature)
+        .set("data_seed", mc.seed);
+    finish_json(lmc);
+    StreamBatches<MarkovChain<>> src(chain, cfg.batch, mc.length);
+    return detail::pretrain_loop(cfg, lmc, src, nullptr, j);
+  }
+  detail::TokenFile f = detail::load_tokens(cfg.data, cfg.csv_targets, cfg.text ? (cfg.context > 0 ? cfg.context : 1024) : 0);
+  const Index L = cfg.context > 0 ? cfg.context : f.tokens.cols();
+  if (L != f.tokens.cols()) {
+    f.tokens = detail::split_rows(f.tokens, L);
+    if (f.targets.size()) f.targets = detail::split_rows(f.targets, L);
+  }
+  if (lmc.vocab <= 0) lmc.vocab = f.vocab;
+  require<OutOfRange>(lmc.vocab >= f.vocab, kWhere, "largest token id + 1 in the data", f.vocab,
+                      "<= vocab " + std::to_string(lmc.vocab));
+  lmc.positions = L;
+  require(cfg.holdout >= 0 && cfg.holdout < f.tokens.rows(), kWhere, "holdout", cfg.holdout,
+          "in [0, rows)");
+  const Index ntrain = f.tokens.rows() - cfg.holdout;
+  TokenMat tr = f.tokens.topRows(ntrain), ty = f.targets.size() ? TokenMat(f.targets.topRows(ntrain)) : TokenMat();
+  std::optional<TokenRows> val;
+  if (cfg.holdout > 0) {
+    require(cfg.holdout >= cfg.batch, kWhere, "holdout", cfg.holdout, ">= batch");
+    val.emplace(TokenMat(f.tokens.bottomRows(cfg.holdout)),
+                f.targets.size() ? TokenMat(f.targets.bottomRows(cfg.holdout)) : TokenMat(), cfg.batch, 0);
+  }
+  TokenRows src(std::move(tr), std::move(ty), cfg.batch, cfg.opt.seed);
+  j.set("data", cfg.data).set("text", cfg.text).set("rows", static_cast<std::int64_t>(ntrain))
+      .set("holdout", static_cast<std::int64_t>(cfg.holdout)).set("targets", src.has_targets());
+  finish_json(lmc);
+  return detail::pretrain_loop(cfg, lmc, src, val ? &*val : nullptr, j);
+}
+
+}  // namespace synthrl

@@ -1,0 +1,243 @@
+#pragma once
+/// @file algo/dt/train_run.hpp
+/// A complete Decision Transformer fine-tuning run in a run directory (CLI.md `synthrl train dt`):
+///   dataset (D4RL HDF5) -> DtTrajectories -> model (baseline, or transferred from a GPT
+///   pre-training checkpoint with `init`) -> `updates` DtTrainer steps -> every `eval_every`
+///   updates an evaluation of `eval_episodes` return-conditioned episodes
+///   config.json, progress.csv (update, seconds, loss, return, normalized_score),
+///   checkpoint.h5 (model, optimiser, dropout Rng, update counter; written at every evaluation),
+///   summary.json (final = mean of the last four evaluations, best).
+/// `resume` reloads the checkpoint and continues; batches are a function of (seed, update) and
+/// evaluation seeds of (seed, update), so the numbers equal an uninterrupted run.
+///
+/// Per-environment conditioning (REFERENCE.md section 3; classic control chosen here):
+///   env          target   rtg scale
+///   hopper       3600     1000       (the reference's final_target)
+///   halfcheetah  6000     1000
+///   walker2d     5000     1000
+///   ant          5000     1000
+///   pendulum     -140      100       (a little above the scripted expert's -149 average)
+///   mountaincar    95      100       (a little above the scripted expert's +89)
+/// Actions are learned in [-1, 1]: dataset actions are divided by the env's (symmetric) bound
+/// and the evaluation multiplies the model's action back (Pendulum's torque is [-2, 2]).
+/// Needs `synthrl::hdf5` (and `synthrl::mujoco` for the locomotion environments).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <string>
+
+#include "synthrl/algo/dt/evaluate.hpp"
+#include "synthrl/algo/dt/model.hpp"
+#include "synthrl/algo/dt/pretrain_run.hpp"
+#include "synthrl/algo/dt/trainer.hpp"
+#include "synthrl/algo/dt/trajectories.hpp"
+#include "synthrl/algo/dt/transfer.hpp"
+#include "synthrl/core/version.hpp"
+#include "synthrl/data/d4rl.hpp"
+#include "synthrl/env/registry.hpp"
+#include "synthrl/eval/scores.hpp"
+#include "synthrl/io/checkpoint.hpp"
+#include "synthrl/io/progress.hpp"
+#include "synthrl/io/run_dir.hpp"
+
+namespace synthrl {
+
+/// Conditioning target and RTG scale of an environment (table in the file header).
+struct DtEnvDefaults {
+  double target = 0.0, rtg_scale = 1000.0;
+};
+inline DtEnvDefaults dt_env_defaults(std::string_view env) {
+  const std::string n = resolve_env_name(env);
+  if (n == "hopper") return {3600.0, 1000.0};
+  if (n == "halfcheetah") return {6000.0, 1000.0};
+  if (n == "walker2d") return {5000.0, 1000.0};
+  if (n == "ant") return {5000.0, 1000.0};
+  if (n == "pendulum") return {-140.0, 100.0};
+  if (n == "mountaincar") return {95.0, 100.0};
+  fail<InvalidArgument>("dt_env_defaults", "environment", n, "a registered environment");
+}
+
+/// Settings of a DT run (defaults: the paper's).
+struct DtRunConfig {
+  std::string dataset;   ///< D4RL-layout HDF5 file
+  std::string env;       ///< environment name (or a D4RL dataset name)
+  std::string init;      ///< GPT pre-training checkpoint; empty = baseline DT
+  std::string out;       ///< run directory
+  bool resume = false, quiet = false;
+  std::int64_t updates = 100000, eval_every = 5000;
+  Index eval_episodes = 10;
+  double target = std::numeric_limits<double>::quiet_NaN();     ///< NaN: per-env default
+  double rtg_scale = std::numeric_limits<double>::quiet_NaN();  ///< NaN: per-env default
+  DtTrainConfig train{};   ///< eps is chosen by the model kind unless `eps_set`
+  bool eps_set = false;
+  Index embed = 128, layers = 3, heads = 1;  ///< baseline model sizes
+  double dropout = 0.2;                       ///< residual/MLP dropout
+};
+
+struct DtRunResult {
+  double final_score = 0, best_score = 0, seconds = 0;
+  std::int64_t updates = 0;
+};
+
+namespace detail {
+
+template <class Model>
+DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data,
+                    AnyEnv& env, double target, double rtg_scale, DtTrainConfig tc, JsonObject j) {
+  RunDir run(cfg.out, cfg.resume);
+  AdamW<float> opt = make_dt_optimizer(model, tc);
+  DtTrainer<Model> trainer(model, opt, tc);
+  std::int64_t start = 0;
+  double seconds0 = 0;
+  if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
+    CheckpointReader r(run.checkpoint_path().string());
+    r.load_module("model", model);
+    r.load_optimizer("optimizer", opt);
+    r.load_rng("dropout_rng", trainer.dropout_rng());
+    start = r.counter("update");
+    if (r.has_counter("milliseconds")) seconds0 = static_cast<double>(r.counter("milliseconds")) / 1000.0;
+    run.truncate_after(start);
+  } else {
+    run.write_config(j);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const std::string env_name = env.info().name;
+  ProgressBar bar("train dt", cfg.updates, !cfg.quiet);
+  double window = 0;
+  std::int64_t in_window = 0;
+  std::string last = "";
+  for (std::int64_t k = start; k < cfg.updates; ++k) {
+    window += static_cast<double>(trainer.step(data));
+    ++in_window;
+    const std::int64_t done = k + 1;
+    if (done % cfg.eval_every == 0 || done == cfg.updates) {
+      const DtEvalResult ev =
+          evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, target, rtg_scale,
+                      cfg.eval_episodes, tc.seed * 1000003ULL + static_cast<std::uint64_t>(done),
+                      env.action_high());
+      const double score = normalized_score(ev.mean_return, env_name);
+      ProgressRow row;
+      row.update = done;
+      row.seconds = elapsed();
+      row.values = {{"loss", window / static_cast<double>(std::max<std::int64_t>(1, in_window))},
+                    {"return", ev.mean_return},
+                    {"normalized_score", score}};
+      run.append(row);
+      window = 0;
+      in_window = 0;
+      CheckpointWriter w(run.checkpoint_path().string());
+      w.add_module("model", model);
+      w.add_optimizer("optimizer", opt);
+      w.add_rng("dropout_rng", trainer.dropout_rng());
+      w.set_counter("update", done);
+      w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
+      w.set_attr("config", j.dump());
+      w.commit();
+      last = "score " + std::to_string(score);
+    }
+    bar.update(done, last);
+  }
+  bar.finish(last);
+  DtRunResult res;
+  res.updates = cfg.updates;
+  res.seconds = elapsed();
+  res.final_score = run.final_of("normalized_score");
+  res.best_score = run.best_of("normalized_score");
+  JsonObject extra;
+  extra.set("algorithm", "dt").set("env", env_name).set("pretrained", !cfg.init.empty());
+  run.write_summary(cfg.updates, res.seconds, extra);
+  return res;
+}
+
+/// DT trajectories of `d`; actions are divided by `action_scale` (the env's symmetric bound)
+/// and clipped to [-1, 1], the range of the tanh head.
+inline DtTrajectories<float> dt_data_from(const Dataset& d, double rtg_scale,
+                                          const Vec<double>& action_scale) {
+  const Index n = d.complete_steps() > 0 ? d.complete_steps() : d.size();
+  Mat<float> actions = d.actions().topRows(n);
+  for (Index i = 0; i < actions.rows(); ++i)
+    for (Index j = 0; j < actions.cols(); ++j)
+      actions(i, j) = std::clamp(static_cast<float>(actions(i, j) / action_scale(j)), -1.0f, 1.0f);
+  std::vector<std::uint8_t> term(d.terminals().begin(), d.terminals().begin() + n);
+  std::vector<std::uint8_t> tout(d.timeouts().begin(), d.timeouts().begin() + n);
+  return DtTrajectories<float>(d.observations().topRows(n), actions,
+                               std::span<const float>(d.rewards().data(), static_cast<std::size_t>(n)),
+                               term, tout, rtg_scale);
+}
+
+}  // namespace detail
+
+/// Runs (or resumes) a DT fine-tuning run; see the file header.
+inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
+  constexpr const char* kWhere = "run_train_dt";
+  require(cfg.updates >= 1, kWhere, "updates", cfg.updates, ">= 1");
+  require(cfg.eval_every >= 1, kWhere, "eval_every", cfg.eval_every, ">= 1");
+  require(cfg.eval_episodes >= 1, kWhere, "eval_episodes", cfg.eval_episodes, ">= 1");
+  const DtEnvDefaults def = dt_env_defaults(cfg.env);
+  const double target = std::isnan(cfg.target) ? def.target : cfg.target;
+  const double scale = std::isnan(cfg.rtg_scale) ? def.rtg_scale : cfg.rtg_scale;
+  check_positive(kWhere, "rtg_scale", scale);
+  AnyEnv env = make_env(cfg.env);
+  const Dataset ds = read_d4rl(cfg.dataset);
+  require(ds.obs_dim() == env.obs_dim(), kWhere, "dataset obs_dim", ds.obs_dim(), env.obs_dim());
+  require(ds.act_dim() == env.act_dim(), kWhere, "dataset act_dim", ds.act_dim(), env.act_dim());
+  const Vec<double> act_scale = env.action_high();
+  for (Index j = 0; j < act_scale.size(); ++j)
+    require(act_scale(j) > 0 && std::abs(env.action_low()(j) + act_scale(j)) < 1e-12, kWhere,
+            "action bounds", env.action_low()(j), "symmetric around 0");
+  const DtTrajectories<float> data = detail::dt_data_from(ds, scale, act_scale);
+  DtTrainConfig tc = cfg.train;
+  JsonObject j;
+  j.set("algorithm", "dt").set("version", kVersion).set("dataset", cfg.dataset).set("env", env.info().name)
+      .set("init", cfg.init).set("seed", tc.seed).set("updates", cfg.updates)
+      .set("eval_every", cfg.eval_every).set("eval_episodes", static_cast<std::int64_t>(cfg.eval_episodes))
+      .set("target", target).set("rtg_scale", scale)
+      .set("batch", static_cast<std::int64_t>(tc.batch)).set("context", static_cast<std::int64_t>(tc.context))
+      .set("lr", tc.lr).set("weight_decay", tc.weight_decay).set("warmup", tc.warmup)
+      .set("clip_norm", tc.clip_norm).set("trajectories", static_cast<std::int64_t>(data.num_trajectories()))
+      .set("transitions", static_cast<std::int64_t>(data.size()));
+  Rng init_rng(tc.seed, 13);
+  if (!cfg.init.empty()) {
+    CheckpointReader r(cfg.init);
+    GptLmConfig lc = read_lm_config(r);
+    GptLm<float> lm(lc, init_rng);
+    r.load_module("model", lm);
+    DtModelConfig mc = dt_config_from_lm(lc, env.obs_dim(), env.act_dim());
+    mc.gpt.resid_pdrop = cfg.dropout;
+    require(data.max_length() <= mc.max_timestep && env.max_steps() <= mc.max_timestep, kWhere,
+            "longest trajectory / horizon", std::max(data.max_length(), env.max_steps()),
+            "<= the pre-trained positions " + std::to_string(mc.max_timestep));
+    PretrainedDt<float> model(mc, init_rng);
+    transfer_lm_to_dt(lm, model);
+    if (!cfg.eps_set) tc.eps = 1e-6;
+    tc.double_update_timestep = true;
+    j.set("variant", "dt+pretrained").set("eps", tc.eps).set("embed", static_cast<std::int64_t>(lc.gpt.n_embd))
+        .set("layers", static_cast<std::int64_t>(lc.gpt.n_layer)).set("heads", static_cast<std::int64_t>(lc.gpt.n_head))
+        .set("dropout", cfg.dropout).set("double_update_timestep", true);
+    return detail::dt_loop(cfg, model, data, env, target, scale, tc, j);
+  }
+  DtModelConfig mc;
+  mc.state_dim = env.obs_dim();
+  mc.act_dim = env.act_dim();
+  mc.max_timestep = std::max<Index>({1000, env.max_steps(), data.max_length()});
+  mc.gpt.n_embd = cfg.embed;
+  mc.gpt.n_layer = cfg.layers;
+  mc.gpt.n_head = cfg.heads;
+  mc.gpt.resid_pdrop = cfg.dropout;
+  BaselineDt<float> model(mc, init_rng);
+  if (!cfg.eps_set) tc.eps = 1e-8;
+  tc.double_update_timestep = false;
+  j.set("variant", "dt").set("eps", tc.eps).set("embed", static_cast<std::int64_t>(cfg.embed))
+      .set("layers", static_cast<std::int64_t>(cfg.layers)).set("heads", static_cast<std::int64_t>(cfg.heads))
+      .set("dropout", cfg.dropout).set("double_update_timestep", false);
+  return detail::dt_loop(cfg, model, data, env, target, scale, tc, j);
+}
+
+}  // namespace synthrl
