@@ -59,6 +59,8 @@ static void BM_MarkovChain_V100k(benchmark::State& state) {
 }
 BENCHMARK(BM_MarkovChain_V100k<ExactSampling>)->Name("BM_MarkovChain_Exact_V100k")
     ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(BM_MarkovChain_V100k<FastSampling>)->Name("BM_MarkovChain_Fast_V100k")
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 template <class P>
 static void BM_IidTokens(benchmark::State& state) {

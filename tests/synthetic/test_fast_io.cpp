@@ -52,8 +52,9 @@ double entropy(const std::vector<double>& p) {
 }
 
 template <class P>
-void check_transitions_chi2(Index V, double tau) {
+void check_transitions_chi2(Index V, double tau, std::size_t budget = std::size_t{1} << 30) {
   MarkovChainConfig c;
+  c.cache_bytes = budget;
   c.states = V;
   c.temperature = tau;
   c.length = 2048;
@@ -87,6 +88,11 @@ TEST_CASE("MarkovChain: transition counts fit the row probabilities (chi-square)
   check_transitions_chi2<FastSampling>(10, 1.0);
   check_transitions_chi2<FastSampling>(20, 0.3);
   check_transitions_chi2<ExactSampling>(10, 0.5);
+  // Rows that do not fit the budget: fast mode samples by rejection from the row streams,
+  // exact mode rebuilds rows in a small cache.
+  check_transitions_chi2<FastSampling>(20, 1.0, 2000);
+  check_transitions_chi2<FastSampling>(12, 0.2, 1000);
+  check_transitions_chi2<ExactSampling>(10, 1.0, 300);
 }
 
 TEST_CASE("MarkovChain: row entropy follows the temperature (4.57 nats at V=100, tau=1)", "[synthetic][stats]") {

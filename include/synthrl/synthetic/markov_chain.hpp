@@ -15,7 +15,11 @@
 ///   Rows are stored as multinomial conditionals (8 bytes per entry) in a RowStore.
 /// Fast sampling (`FastSampling`, same distributions, NOT bit-identical to the reference):
 ///   sequence s (global index itr B + k) draws from its own stream Rng(S0 ^ kFastTag, s) with
-///   alias tables, so the data depend on S0 only (not on W or the thread count).
+///   alias tables, so the data depend on S0 only (not on W or the thread count). When the rows do
+///   not fit the budget (V = 100,000) and tau >= 0.05, rows are never built: with u_j the j-th
+///   double of the row's PCG64 stream (`advance(j)`, O(log V)), draw j uniformly and accept it
+///   with probability exp((u_j - 1) / tau) <= 1; accepted j follow softmax(u / tau) exactly, with
+///   1 / (tau (1 - e^{-1/tau})) tries on average (1.6 at tau = 1) and O(V) memory for n = 1.
 /// Both modes split the work over `threads` std::threads; the output never depends on it.
 ///
 /// Memory: one row is V entries of 8 bytes. n = 1: V = 100 -> 80 KB, V = 1,000 -> 8 MB,
@@ -148,6 +152,13 @@ class MarkovChain {
     std::vector<double> scratch;
     std::vector<std::int32_t> work;
     build_alias(p0_.data(), V, alias0_.data(), scratch, work);
+    if constexpr (!Policy::kExact) {
+      // Rejection sampling needs only each first-order context's seeded stream (48 B each).
+      if (use_rejection() && static_cast<double>(V) * sizeof(Pcg64) <= static_cast<double>(cfg_.cache_bytes)) {
+        streams1_.reserve(static_cast<std::size_t>(V));
+        for (std::int32_t c = 0; c < V; ++c) streams1_.push_back(row_stream(&c, 1));
+      }
+    }
   }
 
   const MarkovChainConfig& config() const { return cfg_; }
@@ -168,8 +179,12 @@ class MarkovChain {
     }
     detail::seeded_softmax_row(e, cfg_.states, cfg_.temperature, p);
   }
-  /// Bytes held by the transition rows.
-  std::size_t row_bytes() const { return rows_.bytes(); }
+  /// Bytes held by the transition rows (fast rejection mode: by the seeded row streams).
+  std::size_t row_bytes() const {
+    if constexpr (!Policy::kExact)
+      if (use_rejection()) return streams1_.size() * sizeof(Pcg64);
+    return rows_.bytes();
+  }
   bool rows_dense() const { return rows_.dense(); }
 
   /// Iteration `itr` (B sequences, worker chunks in worker order). out: (B, L)
@@ -263,12 +278,49 @@ class MarkovChain {
         x[g][i] = alias_draw(rows + static_cast<Index>(x[g][i - 1]) * cfg_.states, V, rng[g].bits());
   }
 
+  /// The row stream of context ctx[0..k): default_rng([c + 1 + S0 ...]) before any draw.
+  Pcg64 row_stream(const std::int32_t* ctx, Index k) const {
+    std::array<std::uint64_t, 8> small{};
+    std::vector<std::uint64_t> big;
+    std::uint64_t* e = small.data();
+    if (k > 8) {
+      big.resize(static_cast<std::size_t>(k));
+      e = big.data();
+    }
+    for (Index i = 0; i < k; ++i) e[i] = static_cast<std::uint64_t>(ctx[i]) + 1 + cfg_.seed;
+    np::Generator g(std::span<const std::uint64_t>(e, static_cast<std::size_t>(k)));
+    return g.bit_generator();
+  }
+  /// One rejection draw from softmax(u / tau) of the row stream `base`.
+  std::int32_t rejection_draw(const Pcg64& base, Rng& rng) const {
+    const auto V = static_cast<std::uint64_t>(cfg_.states);
+    const double inv_tau = 1.0 / cfg_.temperature;
+    for (;;) {
+      const std::uint64_t j = rng.below(V);
+      Pcg64 g = base;
+      g.advance(j);
+      const double u = g.next_double();
+      if (rng.uniform() < std::exp((u - 1.0) * inv_tau)) return static_cast<std::int32_t>(j);
+    }
+  }
+  bool use_rejection() const { return !rows_.dense() && cfg_.temperature >= 0.05; }
+
   void fast_sequence(Index s, Eigen::Ref<TokenMat>& out, Index row, int thread) {
     const Index L = cfg_.length, n = cfg_.order;
     const auto V = static_cast<std::uint64_t>(cfg_.states);
     Rng rng(cfg_.seed ^ kFastTag, static_cast<std::uint64_t>(s));
     std::int32_t* x = &out(row, 0);
     x[0] = alias_draw(alias0_.data(), V, rng.bits());
+    if (use_rejection()) {
+      for (Index i = 1; i < L; ++i) {
+        const Index k = std::min(i, n);
+        if (k == 1 && !streams1_.empty())
+          x[i] = rejection_draw(streams1_[static_cast<std::size_t>(x[i - 1])], rng);
+        else
+          x[i] = rejection_draw(row_stream(x + i - k, k), rng);
+      }
+      return;
+    }
     if (n == 1 && rows_.dense()) {
       const AliasEntry* rows = rows_.get(x, 1, thread) - static_cast<Index>(x[0]) * cfg_.states;
       for (Index i = 1; i < L; ++i)
@@ -285,6 +337,7 @@ class MarkovChain {
   RowStore<Entry, Builder> rows_;
   std::vector<double> p0_, cdf0_;    // (V,)
   std::vector<AliasEntry> alias0_;   // (V,)
+  std::vector<Pcg64> streams1_;      // (V,) fast rejection mode: seeded row streams, n = 1
   TokenMat buffer_;                  // (B, L) current iteration for next()
   Index buffered_ = -1, position_ = 0;
 };
