@@ -4,6 +4,12 @@
 /// `run(f0, f1)` executes f0 on the calling thread and f1 on the worker, then waits; no
 /// allocation per call (the task is passed as a pointer plus a trampoline). An exception in
 /// either task is rethrown in the caller after both finished.
+/// The lanes are the parallelism: constructing a TwoLane makes Eigen's own products
+/// single-threaded (Eigen::setNbThreads(1), a process-wide setting that matters only when Eigen
+/// is built with OpenMP), so lanes never oversubscribe the cores and every product sums in the
+/// same order whatever the lane count.
+
+#include <Eigen/Core>
 
 #include <condition_variable>
 #include <exception>
@@ -16,6 +22,7 @@ namespace synthrl::detail {
 class TwoLane {
  public:
   explicit TwoLane(int lanes = 2) : lanes_(lanes < 2 ? 1 : 2) {
+    Eigen::setNbThreads(1);
     if (lanes_ == 2) worker_ = std::thread([this] { loop(); });
   }
   TwoLane(const TwoLane&) = delete;
