@@ -320,7 +320,11 @@ class File {
   static File create(const std::string& path) {
     detail::silence_errors();
     auto tmp = std::make_unique<AtomicFile>(path);
-    detail::Handle f(H5Fcreate(tmp->temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl().get()), H5Fclose);
+    auto access = fapl();
+    // HDF5 1.8 file format (readable by every HDF5 >= 1.8 and h5py): object headers, superblock
+    // and indexes carry checksums, so corrupted metadata is detected instead of decoded.
+    H5Pset_libver_bounds(access.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+    detail::Handle f(H5Fcreate(tmp->temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.get()), H5Fclose);
     if (!f.valid()) throw IoError(detail::message("h5::File::create", "cannot create", tmp->temp_path(), ""));
     return File(std::move(f), path, std::move(tmp));
   }
