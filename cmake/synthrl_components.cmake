@@ -1,6 +1,7 @@
 # Optional INTERFACE targets for the parts of synthrl that need more than Eigen.
 #   synthrl::hdf5    HDF5 C library (datasets, checkpoints, HDF5 token/transition files)
 #   synthrl::mujoco  Debian's libmujoco-dev (locomotion environments)
+#   synthrl::openmp  OpenMP, for multi-threaded Eigen products (opt-in)
 # Each is created only when its dependency is found; SYNTHRL_HAVE_<X> tells which exist.
 
 # HDF5: found directly (header + library) so neither synthrl nor its consumers need the C
@@ -36,4 +37,17 @@ if(SYNTHRL_MUJOCO_INCLUDE_DIR AND SYNTHRL_MUJOCO_LIBRARY)
 else()
   set(SYNTHRL_HAVE_MUJOCO OFF)
 endif()
-message(STATUS "synthrl: hdf5=${SYNTHRL_HAVE_HDF5} mujoco=${SYNTHRL_HAVE_MUJOCO}")
+# OpenMP (opt-in): link synthrl::openmp to let Eigen's matrix products use several threads
+# (Eigen::setNbThreads). Not part of synthrl::synthrl.
+find_package(OpenMP COMPONENTS CXX QUIET)
+if(OpenMP_CXX_FOUND)
+  add_library(synthrl_openmp INTERFACE)
+  set_target_properties(synthrl_openmp PROPERTIES EXPORT_NAME openmp)
+  add_library(synthrl::openmp ALIAS synthrl_openmp)
+  target_link_libraries(synthrl_openmp INTERFACE synthrl OpenMP::OpenMP_CXX)
+  list(APPEND SYNTHRL_EXPORTED synthrl_openmp)
+  set(SYNTHRL_HAVE_OPENMP ON)
+else()
+  set(SYNTHRL_HAVE_OPENMP OFF)
+endif()
+message(STATUS "synthrl: hdf5=${SYNTHRL_HAVE_HDF5} mujoco=${SYNTHRL_HAVE_MUJOCO} openmp=${SYNTHRL_HAVE_OPENMP}")
