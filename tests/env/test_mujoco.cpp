@@ -6,6 +6,7 @@
 #include <numbers>
 #include <vector>
 
+#include "synthrl/env/episode_record.hpp"
 #include "synthrl/env/mujoco/locomotion.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/env/rollout.hpp"
@@ -266,4 +267,24 @@ TEST_CASE("Locomotion: registry builds MuJoCo tasks; bad MJCF is a DataError", "
   CHECK(env.qpos() == direct.qpos());
   CHECK_THROWS_AS(mujoco::load_model_from_string("<mujoco><worldbody><body><geom type=\"nosuch\"/></body></worldbody></mujoco>"),
                   DataError);
+}
+
+TEST_CASE("EpisodeRecorder: timeout wins over terminal on the last step (D4RL)", "[env][mujoco]") {
+  Hopper env(LocomotionOptions{false, 1});
+  Vec<double> q = env.qpos();
+  q[1] = 0.5;  // falls at once
+  const Vec<double> obs = env.set_state(as_span(q), as_span(Vec<double>::Zero(6).eval()));
+  EpisodeRecorder rec;
+  rec.begin(env, obs);
+  const Vec<double> a = Vec<double>::Zero(3);
+  const StepResult r = env.step(as_span(a));
+  REQUIRE(r.terminated);
+  REQUIRE(r.truncated);
+  rec.record(env, a, r);
+  const EpisodeRecord e = rec.finish();
+  REQUIRE(e.length() == 1);
+  CHECK(e.timeouts[0] == 1);
+  CHECK(e.terminals[0] == 0);
+  CHECK(e.qpos.row(0) == q.transpose());
+  CHECK(e.next_observations.row(0) == r.obs.transpose());
 }

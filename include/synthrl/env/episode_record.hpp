@@ -1,8 +1,9 @@
 #pragma once
 /// @file env/episode_record.hpp
 /// One recorded episode in the D4RL step layout: row t holds (s_t, a_t, r_t, s_{t+1}) and the
-/// simulator state of s_t. `terminals[t]` = the env terminated at step t; `timeouts[t]` = the
-/// time limit was reached at step t (D4RL's `collect_data.py` convention).
+/// simulator state of s_t. `timeouts[t]` = the time limit was reached at step t; otherwise
+/// `terminals[t]` = the env terminated at step t (D4RL's `collect_data.py` convention, where the
+/// timeout wins if both happen on the last step).
 
 #include <cstdint>
 #include <vector>
@@ -57,8 +58,9 @@ class EpisodeRecorder {
     rec_.next_observations.row(t_) = r.obs.transpose();
     rec_.qpos.row(t_) = qpos_.transpose();
     rec_.qvel.row(t_) = qvel_.transpose();
-    rec_.terminals[static_cast<std::size_t>(t_)] = r.terminated ? 1 : 0;
-    rec_.timeouts[static_cast<std::size_t>(t_)] = r.truncated && !r.terminated ? 1 : 0;
+    // D4RL's collect_data.py: the time limit wins when both happen on the same step.
+    rec_.timeouts[static_cast<std::size_t>(t_)] = r.truncated ? 1 : 0;
+    rec_.terminals[static_cast<std::size_t>(t_)] = r.terminated && !r.truncated ? 1 : 0;
     ++t_;
     obs_ = r.obs;
     qpos_ = env.qpos();
