@@ -64,7 +64,9 @@ BENCHMARK(BM_Dataset_ObsStats)->Unit(benchmark::kMillisecond);
 /// Args: {gzip level, float64 on disk}.
 void BM_D4rl_Read(benchmark::State& state) {
   const std::string path = (std::filesystem::temp_directory_path() /
-                            ("synthrl_bench_d4rl_" + std::to_string(state.range(0)) + "_" + std::to_string(state.range(1)) + ".hdf5")).string();
+                            ("synthrl_bench_d4rl_" + std::to_string(state.range(0)) + "_" +
+                             std::to_string(state.range(1)) + ".hdf5"))
+                               .string();
   {
     auto f = h5::File::create(path);
     const Dataset& d = dataset();

@@ -42,7 +42,8 @@ void info(const std::string& path, const synthrl::app::Context& ctx) {
   j["file"] = path;
   const auto format = synthrl::detect_format(path);
   j["format"] = synthrl::format_name(format);
-  nlohmann::json keys = nlohmann::json::array(), shapes = nlohmann::json::object(), dtypes = nlohmann::json::object();
+  nlohmann::json keys = nlohmann::json::array(), shapes = nlohmann::json::object(),
+                 dtypes = nlohmann::json::object();
   for (const auto& m : synthrl::describe_members(path)) {
     keys.push_back(m.path);
     shapes[m.path] = m.shape;
@@ -67,14 +68,17 @@ void info(const std::string& path, const synthrl::app::Context& ctx) {
     j["episodes"] = d.episodes().size();
     j["episodes_terminated"] = terminated;
     j["episodes_timed_out"] = timed_out;
-    j["episodes_unterminated"] = static_cast<synthrl::Index>(d.episodes().size()) - terminated - timed_out;
+    j["episodes_unterminated"] =
+        static_cast<synthrl::Index>(d.episodes().size()) - terminated - timed_out;
     j["episode_lengths"] = stats(lengths);
     j["returns"] = stats(d.episode_returns());
     std::vector<double> r(d.rewards().data(), d.rewards().data() + d.size());
     j["rewards"] = stats(r);
     auto problems = d.problems();
     if (const auto bad = next_obs_mismatches(d); bad > 0)
-      problems.push_back(std::to_string(bad) + " steps have next_observations differing from the next step's observations");
+      problems.push_back(
+          std::to_string(bad) +
+          " steps have next_observations differing from the next step's observations");
     j["problems"] = problems;
     j["valid"] = true;
     ctx.emit(j);
@@ -86,9 +90,11 @@ void info(const std::string& path, const synthrl::app::Context& ctx) {
   }
 }
 
-void convert(const std::string& in, const std::string& out, const std::string& to, const synthrl::app::Context& ctx) {
+void convert(const std::string& in, const std::string& out, const std::string& to,
+             const synthrl::app::Context& ctx) {
   const auto from = synthrl::detect_format(in);
-  synthrl::DataFormat target = from == synthrl::DataFormat::D4rl ? synthrl::DataFormat::Minari : synthrl::DataFormat::D4rl;
+  synthrl::DataFormat target =
+      from == synthrl::DataFormat::D4rl ? synthrl::DataFormat::Minari : synthrl::DataFormat::D4rl;
   if (to == "d4rl") target = synthrl::DataFormat::D4rl;
   if (to == "minari") target = synthrl::DataFormat::Minari;
   const auto ext = std::filesystem::path(out).extension();
@@ -113,20 +119,26 @@ void convert(const std::string& in, const std::string& out, const std::string& t
 #endif
 
 void setup(CLI::App& parent, synthrl::app::Context& ctx) {
-  auto* cmd = parent.add_subcommand("dataset", "Inspect and convert offline datasets (D4RL and Minari layouts)");
+  auto* cmd = parent.add_subcommand(
+      "dataset", "Inspect and convert offline datasets (D4RL and Minari layouts)");
   cmd->require_subcommand(1);
 
-  auto* info_cmd = cmd->add_subcommand("info", "JSON summary: format, keys, shapes, dtypes, episodes, returns, problems");
+  auto* info_cmd = cmd->add_subcommand(
+      "info", "JSON summary: format, keys, shapes, dtypes, episodes, returns, problems");
   auto file = std::make_shared<std::string>();
   info_cmd->add_option("FILE", *file, "D4RL .hdf5 file, Minari dataset directory or main_data.hdf5")
       ->required()
       ->check(CLI::ExistingPath);
 
   auto* conv_cmd = cmd->add_subcommand("convert", "Convert D4RL <-> Minari layout (atomic writes)");
-  auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>(), to = std::make_shared<std::string>();
-  conv_cmd->add_option("IN", *in, "input dataset (either layout)")->required()->check(CLI::ExistingPath);
+  auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>(),
+       to = std::make_shared<std::string>();
+  conv_cmd->add_option("IN", *in, "input dataset (either layout)")
+      ->required()
+      ->check(CLI::ExistingPath);
   conv_cmd->add_option("OUT", *out, "output: .hdf5 file (D4RL) or directory (Minari)")->required();
-  conv_cmd->add_option("--to", *to, "target layout (default: the other one)")->check(CLI::IsMember({"d4rl", "minari"}));
+  conv_cmd->add_option("--to", *to, "target layout (default: the other one)")
+      ->check(CLI::IsMember({"d4rl", "minari"}));
 
 #ifdef SYNTHRL_HAVE_HDF5
   info_cmd->callback([file, &ctx] { info(*file, ctx); });

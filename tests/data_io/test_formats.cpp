@@ -13,7 +13,8 @@ using namespace synthrl;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("synthrl_test_fmt_" + name + "_" + std::to_string(::getpid()));
+  fs::path p =
+      fs::temp_directory_path() / ("synthrl_test_fmt_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -27,7 +28,8 @@ DatasetArrays sample(bool next_obs) {
   a.actions.resize(n, 2);
   a.rewards.resize(n);
   for (Index i = 0; i < n; ++i) {
-    for (Index j = 0; j < 3; ++j) a.observations(i, j) = 0.25f * static_cast<float>(i) + static_cast<float>(j);
+    for (Index j = 0; j < 3; ++j)
+      a.observations(i, j) = 0.25f * static_cast<float>(i) + static_cast<float>(j);
     for (Index j = 0; j < 2; ++j) a.actions(i, j) = -0.5f * static_cast<float>(i * j);
     a.rewards[i] = 1.0f + 0.125f * static_cast<float>(i);
   }
@@ -35,7 +37,8 @@ DatasetArrays sample(bool next_obs) {
   a.timeouts = {0, 0, 0, 0, 0, 1, 0, 0, 0};
   if (next_obs) {
     a.next_observations = Mat<float>(n, 3);
-    for (Index i = 0; i < n; ++i) a.next_observations->row(i) = a.observations.row(i).array() + 0.25f;
+    for (Index i = 0; i < n; ++i)
+      a.next_observations->row(i) = a.observations.row(i).array() + 0.25f;
   }
   std::vector<double> q(n * 2);
   for (std::size_t i = 0; i < q.size(); ++i) q[i] = 0.1 * static_cast<double>(i);
@@ -74,7 +77,8 @@ TEST_CASE("read_d4rl: round trip keeps every key, dtype and value", "[data][d4rl
   fs::remove_all(dir);
 }
 
-TEST_CASE("read_d4rl: float64 replay files, (N,1) rewards and float flags are converted", "[data][d4rl]") {
+TEST_CASE("read_d4rl: float64 replay files, (N,1) rewards and float flags are converted",
+          "[data][d4rl]") {
   const auto dir = scratch("replay");
   const std::string path = (dir / "r.hdf5").string();
   {
@@ -114,35 +118,55 @@ TEST_CASE("read_d4rl: malformed files raise DataError naming the problem", "[dat
   const Mat<float> obs = Mat<float>::Zero(3, 2);
   const std::vector<float> r3{1, 2, 3};
   const std::vector<std::uint8_t> t3{0, 0, 1};
-  const auto missing = make("missing.h5", [&](const h5::Group& g) { g.write("observations", obs); g.write("actions", obs); g.write("rewards", r3); });
+  const auto missing = make("missing.h5", [&](const h5::Group& g) {
+    g.write("observations", obs);
+    g.write("actions", obs);
+    g.write("rewards", r3);
+  });
   CHECK_THROWS_WITH(read_d4rl(missing), Catch::Contains("missing key 'terminals'"));
   const auto len = make("len.h5", [&](const h5::Group& g) {
-    g.write("observations", obs); g.write("actions", obs); g.write("rewards", std::vector<float>{1, 2}); g.write_bool("terminals", t3);
+    g.write("observations", obs);
+    g.write("actions", obs);
+    g.write("rewards", std::vector<float>{1, 2});
+    g.write_bool("terminals", t3);
   });
   CHECK_THROWS_WITH(read_d4rl(len), Catch::Contains("rewards length (got 2, expected 3"));
   const auto rank = make("rank.h5", [&](const h5::Group& g) {
-    g.write("observations", r3); g.write("actions", obs); g.write("rewards", r3); g.write_bool("terminals", t3);
+    g.write("observations", r3);
+    g.write("actions", obs);
+    g.write("rewards", r3);
+    g.write_bool("terminals", t3);
   });
   CHECK_THROWS_WITH(read_d4rl(rank), Catch::Contains("observations rank"));
   const auto str = make("str.h5", [&](const h5::Group& g) {
-    g.write_string("observations", "x"); g.write("actions", obs); g.write("rewards", r3); g.write_bool("terminals", t3);
+    g.write_string("observations", "x");
+    g.write("actions", obs);
+    g.write("rewards", r3);
+    g.write_bool("terminals", t3);
   });
   CHECK_THROWS_AS(read_d4rl(str), DataError);
   const auto flag = make("flag.h5", [&](const h5::Group& g) {
-    g.write("observations", obs); g.write("actions", obs); g.write("rewards", r3); g.write("terminals", std::vector<float>{0, 0.5f, 1});
+    g.write("observations", obs);
+    g.write("actions", obs);
+    g.write("rewards", r3);
+    g.write("terminals", std::vector<float>{0, 0.5f, 1});
   });
   CHECK_THROWS_WITH(read_d4rl(flag), Catch::Contains("terminals[1]"));
   const auto nan = make("nan.h5", [&](const h5::Group& g) {
     Mat<double> o = Mat<double>::Zero(3, 2);
     o(2, 1) = 1e300;  // becomes inf in float32
-    g.write("observations", o); g.write("actions", obs); g.write("rewards", r3); g.write_bool("terminals", t3);
+    g.write("observations", o);
+    g.write("actions", obs);
+    g.write("rewards", r3);
+    g.write_bool("terminals", t3);
   });
   CHECK_THROWS_WITH(read_d4rl(nan), Catch::Contains("observations entry (2, 1)"));
   const auto empty = make("empty.h5", [](const h5::Group&) {});
   CHECK_THROWS_WITH(read_d4rl(empty), Catch::Contains("empty file"));
   CHECK_THROWS_AS(detect_format(empty), DataError);
   { std::ofstream(dir / "text.hdf5") << "observations,actions\n1,2\n"; }
-  CHECK_THROWS_WITH(load_dataset((dir / "text.hdf5").string()), Catch::Contains("not an HDF5 file"));
+  CHECK_THROWS_WITH(load_dataset((dir / "text.hdf5").string()),
+                    Catch::Contains("not an HDF5 file"));
   fs::remove_all(dir);
 }
 
@@ -171,12 +195,14 @@ TEST_CASE("Minari: D4RL -> Minari -> D4RL keeps steps, flags and infos", "[data]
     same_core(d, m);
     CHECK(m.next_observations() == d.next_observations());
     CHECK(m.extras().at("infos/qpos").bytes == d.extras().at("infos/qpos").bytes);
-    CHECK(m.extras().at("metadata/minari_json").text.find("\"total_steps\": 9") != std::string::npos);
+    CHECK(m.extras().at("metadata/minari_json").text.find("\"total_steps\": 9") !=
+          std::string::npos);
   }
   fs::remove_all(dir);
 }
 
-TEST_CASE("Minari: without next_observations the last observation is repeated and reported", "[data][minari]") {
+TEST_CASE("Minari: without next_observations the last observation is repeated and reported",
+          "[data][minari]") {
   const auto dir = scratch("minari_nonext");
   const Dataset d(sample(false));
   const auto problems = write_minari((dir / "main_data.hdf5").string(), d);

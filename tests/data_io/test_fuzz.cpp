@@ -5,8 +5,8 @@
 #include <hdf5.h>
 
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -22,7 +22,8 @@ using namespace synthrl;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("synthrl_test_fuzz_" + name + "_" + std::to_string(::getpid()));
+  fs::path p =
+      fs::temp_directory_path() / ("synthrl_test_fuzz_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -70,7 +71,8 @@ int load_in_child(const std::string& path) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 3;
 }
 const std::string kTiny = std::string(SYNTHRL_TEST_DATA_DIR) + "/datasets/tiny_d4rl.hdf5";
-const std::string kTinyMinari = std::string(SYNTHRL_TEST_DATA_DIR) + "/datasets/tiny_minari/data/main_data.hdf5";
+const std::string kTinyMinari =
+    std::string(SYNTHRL_TEST_DATA_DIR) + "/datasets/tiny_minari/data/main_data.hdf5";
 }  // namespace
 
 TEST_CASE("Fuzz: the h5py-written fixtures load", "[data][fuzz]") {
@@ -100,7 +102,8 @@ TEST_CASE("Fuzz: truncated files raise synthrl errors", "[data][fuzz]") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("Fuzz: random bytes, with and without the HDF5 signature, raise synthrl errors", "[data][fuzz]") {
+TEST_CASE("Fuzz: random bytes, with and without the HDF5 signature, raise synthrl errors",
+          "[data][fuzz]") {
   const auto dir = scratch("random");
   Rng rng(11);
   const char sig[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
@@ -115,7 +118,8 @@ TEST_CASE("Fuzz: random bytes, with and without the HDF5 signature, raise synthr
   fs::remove_all(dir);
 }
 
-TEST_CASE("Fuzz: flipped bytes in a file synthrl wrote load or raise synthrl errors", "[data][fuzz]") {
+TEST_CASE("Fuzz: flipped bytes in a file synthrl wrote load or raise synthrl errors",
+          "[data][fuzz]") {
   // libhdf5 1.10.8 decodes unchecked metadata of old-format files (h5py's default) and overreads
   // heap buffers on some corruptions (seen under ASan inside H5T_copy), and it overreads when a
   // corrupt deflate chunk inflates to fewer bytes than declared. Files synthrl writes use the
@@ -159,15 +163,24 @@ TEST_CASE("Fuzz: wrong dtypes and ranks raise DataError naming the key", "[data]
     H5Dclose(d);
     H5Sclose(space);
   };
-  struct Case { const char* name; const char* key; std::function<void(const h5::Group&)> fill; };
+  struct Case {
+    const char* name;
+    const char* key;
+    std::function<void(const h5::Group&)> fill;
+  };
   const hid_t compound = H5Tcreate(H5T_COMPOUND, 8);
   H5Tinsert(compound, "a", 0, H5T_NATIVE_FLOAT);
   H5Tinsert(compound, "b", 4, H5T_NATIVE_FLOAT);
   const hid_t enum3 = H5Tenum_create(H5T_NATIVE_INT8);
   for (std::int8_t v = 0; v < 3; ++v) H5Tenum_insert(enum3, ("S" + std::to_string(v)).c_str(), &v);
   const std::vector<Case> cases{
-      {"compound observations", "observations", [&](const h5::Group& g) { base(g, "observations"); raw(g, "observations", compound, {4, 2}); }},
-      {"half-precision rewards", "rewards", [&](const h5::Group& g) {
+      {"compound observations", "observations",
+       [&](const h5::Group& g) {
+         base(g, "observations");
+         raw(g, "observations", compound, {4, 2});
+       }},
+      {"half-precision rewards", "rewards",
+       [&](const h5::Group& g) {
          base(g, "rewards");
          const hid_t f16 = H5Tcopy(H5T_IEEE_F32LE);
          H5Tset_fields(f16, 15, 10, 5, 0, 10);
@@ -176,28 +189,41 @@ TEST_CASE("Fuzz: wrong dtypes and ranks raise DataError naming the key", "[data]
          raw(g, "rewards", f16, {4});
          H5Tclose(f16);
        }},
-      {"rank-3 observations", "observations", [&](const h5::Group& g) {
+      {"rank-3 observations", "observations",
+       [&](const h5::Group& g) {
          base(g, "observations");
          const std::vector<float> z(4 * 2 * 2);
          g.write("observations", z.data(), h5::Shape{4, 2, 2});
        }},
-      {"rank-2 terminals (N, 2)", "terminals", [&](const h5::Group& g) {
+      {"rank-2 terminals (N, 2)", "terminals",
+       [&](const h5::Group& g) {
          base(g, "terminals");
          g.write("terminals", obs);
        }},
-      {"three-valued enum terminals", "terminals", [&](const h5::Group& g) {
+      {"three-valued enum terminals", "terminals",
+       [&](const h5::Group& g) {
          base(g, "terminals");
          const std::vector<std::int8_t> v{0, 2, 1, 0};
          const hsize_t n = 4;
          const hid_t space = H5Screate_simple(1, &n, nullptr);
-         const hid_t d = H5Dcreate2(g.id(), "terminals", enum3, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+         const hid_t d =
+             H5Dcreate2(g.id(), "terminals", enum3, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
          H5Dwrite(d, enum3, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
          H5Dclose(d);
          H5Sclose(space);
        }},
-      {"group instead of dataset", "actions", [&](const h5::Group& g) { base(g, "actions"); g.create_group("actions"); }},
-      {"string actions", "actions", [&](const h5::Group& g) { base(g, "actions"); g.write_string("actions", "up"); }},
-      {"negative integer terminals", "terminals", [&](const h5::Group& g) {
+      {"group instead of dataset", "actions",
+       [&](const h5::Group& g) {
+         base(g, "actions");
+         g.create_group("actions");
+       }},
+      {"string actions", "actions",
+       [&](const h5::Group& g) {
+         base(g, "actions");
+         g.write_string("actions", "up");
+       }},
+      {"negative integer terminals", "terminals",
+       [&](const h5::Group& g) {
          base(g, "terminals");
          g.write("terminals", std::vector<std::int32_t>{0, -1, 0, 0});
        }},
@@ -224,7 +250,8 @@ TEST_CASE("Fuzz: wrong dtypes and ranks raise DataError naming the key", "[data]
   {
     auto f = h5::File::create(p);
     base(f.root(), "observations");
-    f.root().write("observations", std::vector<std::int16_t>{1, 2, 3, 4, 5, 6, 7, 8}.data(), h5::Shape{4, 2});
+    f.root().write("observations", std::vector<std::int16_t>{1, 2, 3, 4, 5, 6, 7, 8}.data(),
+                   h5::Shape{4, 2});
     f.commit();
   }
   CHECK(read_d4rl(p).observations()(3, 1) == 8.0f);

@@ -13,7 +13,8 @@ using namespace synthrl;
 namespace {
 /// A fresh, empty directory for one test case.
 fs::path scratch(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("synthrl_test_h5_" + name + "_" + std::to_string(::getpid()));
+  fs::path p =
+      fs::temp_directory_path() / ("synthrl_test_h5_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -154,7 +155,8 @@ TEST_CASE("h5::File: clear errors for missing, non-HDF5 and missing members", "[
   const auto dir = scratch("errors");
   CHECK_THROWS_AS(h5::File::open((dir / "nope.h5").string()), IoError);
   { std::ofstream((dir / "text.h5").string()) << "not hdf5 at all"; }
-  CHECK_THROWS_WITH(h5::File::open((dir / "text.h5").string()), Catch::Contains("not an HDF5 file"));
+  CHECK_THROWS_WITH(h5::File::open((dir / "text.h5").string()),
+                    Catch::Contains("not an HDF5 file"));
   CHECK_THROWS_AS(h5::File::create((dir / "no/such/dir/x.h5").string()), IoError);
   const std::string path = (dir / "x.h5").string();
   {

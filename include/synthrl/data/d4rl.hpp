@@ -30,14 +30,14 @@ struct D4rlReadOptions {
 
 /// Options for writing a D4RL file.
 struct D4rlWriteOptions {
-  int gzip = 4;             ///< 0 = uncompressed
-  bool write_extras = true; ///< infos/*, metadata/* and other kept keys
+  int gzip = 4;              ///< 0 = uncompressed
+  bool write_extras = true;  ///< infos/*, metadata/* and other kept keys
 };
 
 namespace detail {
 
-inline const char* const kD4rlCore[] = {"observations", "actions", "rewards", "terminals", "timeouts",
-                                        "next_observations"};
+inline const char* const kD4rlCore[] = {"observations", "actions",  "rewards",
+                                        "terminals",    "timeouts", "next_observations"};
 
 inline bool is_d4rl_core(const std::string& key) {
   for (const char* k : kD4rlCore)
@@ -51,9 +51,11 @@ inline Mat<float> read_d4rl_matrix(const h5::Group& root, const std::string& key
   const auto ds = root.dataset(key);
   const auto shape = ds.shape();
   const DType t = ds.dtype();
-  if (t == DType::String) fail<DataError>("read_d4rl", key + " dtype", "string", "a numeric type ('" + ds.file() + "')");
+  if (t == DType::String)
+    fail<DataError>("read_d4rl", key + " dtype", "string", "a numeric type ('" + ds.file() + "')");
   if (!(shape.size() == 2 || (allow_vector && shape.size() == 1)))
-    fail<DataError>("read_d4rl", key + " rank", shape.size(), std::string(allow_vector ? "1 or 2" : "2") + " ('" + ds.file() + "')");
+    fail<DataError>("read_d4rl", key + " rank", shape.size(),
+                    std::string(allow_vector ? "1 or 2" : "2") + " ('" + ds.file() + "')");
   if (t != DType::Float32) notes.push_back(key + ": " + dtype_name(t) + " converted to float32");
   Mat<float> m(static_cast<Index>(shape[0]), shape.size() == 2 ? static_cast<Index>(shape[1]) : 1);
   ds.read_into(m.data(), static_cast<std::size_t>(m.size()));
@@ -65,20 +67,24 @@ inline h5::Dataset open_step_vector(const h5::Group& root, const std::string& ke
   auto ds = root.dataset(key);
   const auto s = ds.shape();
   if (!(s.size() == 1 || (s.size() == 2 && s[1] == 1)))
-    fail<DataError>("read_d4rl", key + " shape", s.size() == 2 ? "(" + std::to_string(s[0]) + ", " + std::to_string(s[1]) + ")"
-                                                                 : "rank " + std::to_string(s.size()),
+    fail<DataError>("read_d4rl", key + " shape",
+                    s.size() == 2 ? "(" + std::to_string(s[0]) + ", " + std::to_string(s[1]) + ")"
+                                  : "rank " + std::to_string(s.size()),
                     "(N) or (N, 1) ('" + ds.file() + "')");
   return ds;
 }
 
-/// Flags: bool enums, or numbers that are exactly 0 or 1 (anything else is an error, not truncated).
+/// Flags: bool enums, or numbers that are exactly 0 or 1 (anything else is an error, not
+/// truncated).
 inline std::vector<std::uint8_t> read_d4rl_flags(const h5::Group& root, const std::string& key) {
   const auto ds = open_step_vector(root, key);
   if (ds.dtype() == DType::Bool) return ds.read_bool();
   const auto v = ds.read<double>();
   std::vector<std::uint8_t> out(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
-    if (v[i] != 0.0 && v[i] != 1.0) fail<DataError>("read_d4rl", key + "[" + std::to_string(i) + "]", v[i], "0 or 1 ('" + ds.file() + "')");
+    if (v[i] != 0.0 && v[i] != 1.0)
+      fail<DataError>("read_d4rl", key + "[" + std::to_string(i) + "]", v[i],
+                      "0 or 1 ('" + ds.file() + "')");
     out[i] = v[i] != 0.0;
   }
   return out;
@@ -98,7 +104,8 @@ inline Dataset read_d4rl(const std::string& path, const D4rlReadOptions& opt = {
   const auto members = root.visit();
   if (members.empty()) fail<DataError>("read_d4rl", "empty file (no datasets) '" + path + "'");
   for (const char* key : {"observations", "actions", "rewards", "terminals"})
-    if (!root.exists(key)) fail<DataError>("read_d4rl", std::string("missing key '") + key + "' in '" + path + "'");
+    if (!root.exists(key))
+      fail<DataError>("read_d4rl", std::string("missing key '") + key + "' in '" + path + "'");
   std::vector<std::string> notes;
   DatasetArrays a;
   a.observations = detail::read_d4rl_matrix(root, "observations", false, notes);
@@ -106,13 +113,15 @@ inline Dataset read_d4rl(const std::string& path, const D4rlReadOptions& opt = {
   {
     const auto ds = detail::open_step_vector(root, "rewards");
     if (ds.shape().size() == 2) notes.push_back("rewards: (N, 1) squeezed to (N)");
-    if (ds.dtype() != DType::Float32) notes.push_back(std::string("rewards: ") + dtype_name(ds.dtype()) + " converted to float32");
+    if (ds.dtype() != DType::Float32)
+      notes.push_back(std::string("rewards: ") + dtype_name(ds.dtype()) + " converted to float32");
     a.rewards.resize(static_cast<Index>(ds.size()));
     ds.read_into(a.rewards.data(), static_cast<std::size_t>(a.rewards.size()));
   }
   a.terminals = detail::read_d4rl_flags(root, "terminals");
   if (root.exists("timeouts")) a.timeouts = detail::read_d4rl_flags(root, "timeouts");
-  if (root.exists("next_observations")) a.next_observations = detail::read_d4rl_matrix(root, "next_observations", false, notes);
+  if (root.exists("next_observations"))
+    a.next_observations = detail::read_d4rl_matrix(root, "next_observations", false, notes);
   a.max_episode_steps = opt.max_episode_steps;
   for (const auto& m : members) {
     if (m.kind != h5::Kind::Dataset || detail::is_d4rl_core(m.path)) continue;
@@ -134,7 +143,8 @@ inline Dataset read_d4rl(const std::string& path, const D4rlReadOptions& opt = {
 }
 
 /// Writes `d` in the D4RL layout, atomically (temp file + rename).
-inline void write_d4rl(const std::string& path, const Dataset& d, const D4rlWriteOptions& opt = {}) {
+inline void write_d4rl(const std::string& path, const Dataset& d,
+                       const D4rlWriteOptions& opt = {}) {
   auto file = h5::File::create(path);
   const auto& root = file.root();
   const h5::WriteOptions z{opt.gzip, 0};

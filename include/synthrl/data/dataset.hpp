@@ -7,7 +7,8 @@
 /// terminals[i] or timeouts[i]; the last episode of a file may end with neither ("unterminated").
 ///
 /// qlearning_transitions() reproduces d4rl.qlearning_dataset(env, terminate_on_end=False):
-///   for i in 0 .. N-2:  skip if timeouts[i];  (obs[i], act[i], rew[i], obs[i+1], done=terminals[i])
+///   for i in 0 .. N-2:  skip if timeouts[i];  (obs[i], act[i], rew[i], obs[i+1],
+///   done=terminals[i])
 /// (the stored next_observations key is not used, exactly like D4RL).
 ///
 /// Return-to-go (DT's discount_cumsum, per episode, in float32 like numpy on float32 rewards):
@@ -44,13 +45,13 @@ struct Episode {
 
 /// The arrays a Dataset is built from (moved in: no copy).
 struct DatasetArrays {
-  Mat<float> observations;                       ///< (N, obs_dim)
-  Mat<float> actions;                            ///< (N, act_dim)
-  Vec<float> rewards;                            ///< (N)
-  std::vector<std::uint8_t> terminals;           ///< (N) 0/1
-  std::vector<std::uint8_t> timeouts;            ///< (N) 0/1; empty = the file has no `timeouts`
-  std::optional<Mat<float>> next_observations;   ///< (N, obs_dim) when stored
-  std::map<std::string, NdArray> extras;         ///< every other file member, bit-exact
+  Mat<float> observations;                      ///< (N, obs_dim)
+  Mat<float> actions;                           ///< (N, act_dim)
+  Vec<float> rewards;                           ///< (N)
+  std::vector<std::uint8_t> terminals;          ///< (N) 0/1
+  std::vector<std::uint8_t> timeouts;           ///< (N) 0/1; empty = the file has no `timeouts`
+  std::optional<Mat<float>> next_observations;  ///< (N, obs_dim) when stored
+  std::map<std::string, NdArray> extras;        ///< every other file member, bit-exact
   Index max_episode_steps = 0;  ///< without `timeouts`: synthesize them like D4RL's step counter
 };
 
@@ -95,7 +96,9 @@ class Dataset {
     const Index n = a_.observations.rows();
     if (n == 0) fail<DataError>(where, "observations rows", 0, ">= 1 (empty dataset)");
     auto len = [&](const char* key, Index got) {
-      if (got != n) fail<DataError>(where, std::string(key) + " length", got, std::to_string(n) + " (observations rows)");
+      if (got != n)
+        fail<DataError>(where, std::string(key) + " length", got,
+                        std::to_string(n) + " (observations rows)");
     };
     len("actions", a_.actions.rows());
     len("rewards", a_.rewards.size());
@@ -104,16 +107,21 @@ class Dataset {
     if (a_.next_observations) {
       len("next_observations", a_.next_observations->rows());
       if (a_.next_observations->cols() != a_.observations.cols())
-        fail<DataError>(where, "next_observations columns", a_.next_observations->cols(), a_.observations.cols());
+        fail<DataError>(where, "next_observations columns", a_.next_observations->cols(),
+                        a_.observations.cols());
     }
     check_finite(where, "observations", a_.observations);
     check_finite(where, "actions", a_.actions);
     if (a_.next_observations) check_finite(where, "next_observations", *a_.next_observations);
     for (Index i = 0; i < n; ++i)
-      if (!std::isfinite(a_.rewards[i])) fail<DataError>(where, "rewards[" + std::to_string(i) + "]", a_.rewards[i], "a finite number");
+      if (!std::isfinite(a_.rewards[i]))
+        fail<DataError>(where, "rewards[" + std::to_string(i) + "]", a_.rewards[i],
+                        "a finite number");
     auto flags = [&](const char* key, const std::vector<std::uint8_t>& v) {
       for (std::size_t i = 0; i < v.size(); ++i)
-        if (v[i] > 1) fail<DataError>(where, std::string(key) + "[" + std::to_string(i) + "]", int(v[i]), "0 or 1");
+        if (v[i] > 1)
+          fail<DataError>(where, std::string(key) + "[" + std::to_string(i) + "]", int(v[i]),
+                          "0 or 1");
     };
     flags("terminals", a_.terminals);
     flags("timeouts", a_.timeouts);
@@ -135,7 +143,8 @@ class Dataset {
   [[nodiscard]] bool has_next_observations() const { return a_.next_observations.has_value(); }
   /// (N, obs_dim); LogicError if absent.
   [[nodiscard]] const Mat<float>& next_observations() const {
-    if (!a_.next_observations) fail<LogicError>("Dataset::next_observations", "dataset has no next_observations");
+    if (!a_.next_observations)
+      fail<LogicError>("Dataset::next_observations", "dataset has no next_observations");
     return *a_.next_observations;
   }
   [[nodiscard]] const std::map<std::string, NdArray>& extras() const { return a_.extras; }
@@ -181,12 +190,14 @@ class Dataset {
 
   /// Per-step return-to-go inside each episode, (N); gamma = 1 gives DT's undiscounted RTG.
   [[nodiscard]] Vec<float> returns_to_go(double gamma = 1.0) const {
-    if (!(gamma >= 0.0 && gamma <= 1.0)) fail<InvalidArgument>("Dataset::returns_to_go", "gamma", gamma, "in [0, 1]");
+    if (!(gamma >= 0.0 && gamma <= 1.0))
+      fail<InvalidArgument>("Dataset::returns_to_go", "gamma", gamma, "in [0, 1]");
     Vec<float> rtg(size());
     for (const auto& e : episodes_) {
       Index t = e.end() - 1;
       rtg[t] = a_.rewards[t];
-      for (--t; t >= e.start; --t) rtg[t] = static_cast<float>(double(a_.rewards[t]) + gamma * double(rtg[t + 1]));
+      for (--t; t >= e.start; --t)
+        rtg[t] = static_cast<float>(double(a_.rewards[t]) + gamma * double(rtg[t + 1]));
     }
     return rtg;
   }
@@ -211,8 +222,10 @@ class Dataset {
       const Index id = ids[k];
       if (id < 0 || id >= static_cast<Index>(episodes_.size()))
         fail<OutOfRange>(where, "episode id", id, "< " + std::to_string(episodes_.size()));
-      if (k > 0 && id <= ids[k - 1]) fail<InvalidArgument>(where, "episode ids", "not strictly ascending", "ascending");
-      for (Index t = episodes_[static_cast<std::size_t>(id)].start; t < episodes_[static_cast<std::size_t>(id)].end(); ++t)
+      if (k > 0 && id <= ids[k - 1])
+        fail<InvalidArgument>(where, "episode ids", "not strictly ascending", "ascending");
+      for (Index t = episodes_[static_cast<std::size_t>(id)].start;
+           t < episodes_[static_cast<std::size_t>(id)].end(); ++t)
         rows.push_back(t);
     }
     return select_rows(rows);
@@ -220,10 +233,13 @@ class Dataset {
 
   /// The paper's data-ratio study: keep ceil(x * E) of the E episodes (at least 1), either the
   /// first ones or a uniformly random subset drawn with `Rng(seed)`; file order is kept.
-  [[nodiscard]] Dataset fraction(double x, FractionMode mode = FractionMode::First, std::uint64_t seed = 0) const {
-    if (!(x > 0.0 && x <= 1.0)) fail<InvalidArgument>("Dataset::fraction", "fraction", x, "in (0, 1]");
+  [[nodiscard]] Dataset fraction(double x, FractionMode mode = FractionMode::First,
+                                 std::uint64_t seed = 0) const {
+    if (!(x > 0.0 && x <= 1.0))
+      fail<InvalidArgument>("Dataset::fraction", "fraction", x, "in (0, 1]");
     const auto e = static_cast<Index>(episodes_.size());
-    const Index k = std::clamp<Index>(static_cast<Index>(std::ceil(x * static_cast<double>(e) - 1e-9)), 1, e);
+    const Index k =
+        std::clamp<Index>(static_cast<Index>(std::ceil(x * static_cast<double>(e) - 1e-9)), 1, e);
     std::vector<Index> ids(static_cast<std::size_t>(e));
     for (Index i = 0; i < e; ++i) ids[static_cast<std::size_t>(i)] = i;
     if (mode == FractionMode::Random) {  // partial Fisher-Yates: the first k are a uniform subset
@@ -258,14 +274,16 @@ class Dataset {
       a_.timeouts[i] = final_step ? 1 : 0;
       step = (a_.terminals[i] || final_step) ? 0 : step + 1;
     }
-    problems_.push_back("no timeouts key: timeouts synthesized every " + std::to_string(a_.max_episode_steps) + " steps");
+    problems_.push_back("no timeouts key: timeouts synthesized every " +
+                        std::to_string(a_.max_episode_steps) + " steps");
   }
   void build_episodes() {
     Index start = 0, both = 0;
     double ret = 0.0;
     for (Index i = 0; i < size(); ++i) {
       ret += a_.rewards[i];
-      const bool term = a_.terminals[static_cast<std::size_t>(i)] != 0, tout = a_.timeouts[static_cast<std::size_t>(i)] != 0;
+      const bool term = a_.terminals[static_cast<std::size_t>(i)] != 0,
+                 tout = a_.timeouts[static_cast<std::size_t>(i)] != 0;
       both += term && tout;
       if (term || tout || i + 1 == size()) {
         episodes_.push_back({start, i + 1 - start, term, tout, ret});
@@ -273,9 +291,11 @@ class Dataset {
         ret = 0.0;
       }
     }
-    if (both > 0) problems_.push_back(std::to_string(both) + " steps have both terminal and timeout set");
+    if (both > 0)
+      problems_.push_back(std::to_string(both) + " steps have both terminal and timeout set");
     if (!episodes_.back().complete())
-      problems_.push_back("last episode (" + std::to_string(episodes_.back().length) + " steps) ends with neither terminal nor timeout");
+      problems_.push_back("last episode (" + std::to_string(episodes_.back().length) +
+                          " steps) ends with neither terminal nor timeout");
   }
   [[nodiscard]] Dataset select_rows(const std::vector<Index>& rows) const {
     DatasetArrays b;
@@ -294,13 +314,17 @@ class Dataset {
       if (a_.next_observations) b.next_observations->row(k) = a_.next_observations->row(i);
     }
     for (const auto& [key, arr] : a_.extras) {
-      if (!is_per_step(key, arr)) { b.extras.emplace(key, arr); continue; }
+      if (!is_per_step(key, arr)) {
+        b.extras.emplace(key, arr);
+        continue;
+      }
       NdArray s = arr;
       s.shape[0] = rows.size();
       const std::size_t row_bytes = arr.bytes.size() / arr.shape[0];
       s.bytes.resize(rows.size() * row_bytes);
       for (std::size_t k = 0; k < rows.size(); ++k)
-        std::copy_n(arr.bytes.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(rows[k]) * row_bytes),
+        std::copy_n(arr.bytes.begin() +
+                        static_cast<std::ptrdiff_t>(static_cast<std::size_t>(rows[k]) * row_bytes),
                     row_bytes, s.bytes.begin() + static_cast<std::ptrdiff_t>(k * row_bytes));
       b.extras.emplace(key, std::move(s));
     }
@@ -316,9 +340,13 @@ class Dataset {
 };
 
 inline auto Transitions::observation(Index k) const { return d_->observations().row(row(k)); }
-inline auto Transitions::next_observation(Index k) const { return d_->observations().row(row(k) + 1); }
+inline auto Transitions::next_observation(Index k) const {
+  return d_->observations().row(row(k) + 1);
+}
 inline auto Transitions::action(Index k) const { return d_->actions().row(row(k)); }
 inline float Transitions::reward(Index k) const { return d_->rewards()[row(k)]; }
-inline bool Transitions::done(Index k) const { return d_->terminals()[static_cast<std::size_t>(row(k))] != 0; }
+inline bool Transitions::done(Index k) const {
+  return d_->terminals()[static_cast<std::size_t>(row(k))] != 0;
+}
 
 }  // namespace synthrl

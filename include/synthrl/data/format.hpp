@@ -28,8 +28,10 @@ inline DataFormat detect_format(const std::string& path) {
   const auto file = h5::File::open(dataset_hdf5_path(path));
   if (is_d4rl_layout(file.root())) return DataFormat::D4rl;
   if (is_minari_layout(file.root())) return DataFormat::Minari;
-  throw DataError("detect_format: neither D4RL (no 'observations' dataset) nor Minari (no 'episode_0' group) layout '" +
-                  path + "'");
+  throw DataError(
+      "detect_format: neither D4RL (no 'observations' dataset) nor Minari (no 'episode_0' group) "
+      "layout '" +
+      path + "'");
 }
 
 /// Loads either layout into one Dataset.
@@ -56,7 +58,8 @@ inline std::vector<MemberSummary> describe_members(const std::string& path) {
     const auto slash = m.path.find('/');
     if (m.path.rfind("episode_", 0) == 0 && slash != std::string::npos) {
       s.path = "episode_*" + m.path.substr(slash);
-      auto it = std::find_if(out.begin(), out.end(), [&](const MemberSummary& o) { return o.path == s.path; });
+      auto it = std::find_if(out.begin(), out.end(),
+                             [&](const MemberSummary& o) { return o.path == s.path; });
       if (it != out.end()) {
         if (!it->shape.empty() && !s.shape.empty()) it->shape[0] += s.shape[0];
         continue;

@@ -43,10 +43,10 @@
 namespace synthrl {
 
 struct MinariWriteOptions {
-  int gzip = 0;                        ///< Minari writes uncompressed by default
-  std::string dataset_id;              ///< default: name of the output directory
+  int gzip = 0;                          ///< Minari writes uncompressed by default
+  std::string dataset_id;                ///< default: name of the output directory
   std::string minari_version = "0.5.1";  ///< layout version recorded in metadata.json
-  std::string algorithm_name;          ///< optional
+  std::string algorithm_name;            ///< optional
 };
 
 /// Where a Minari dataset lives: accepts `<dir>`, `<dir>/data` or `<dir>/data/main_data.hdf5`.
@@ -57,9 +57,12 @@ struct MinariPaths {
     std::error_code ec;
     fs::path p(path);
     if (fs::is_directory(p, ec)) {
-      if (fs::is_regular_file(p / "data" / "main_data.hdf5", ec)) p = p / "data" / "main_data.hdf5";
-      else if (fs::is_regular_file(p / "main_data.hdf5", ec)) p = p / "main_data.hdf5";
-      else throw IoError("MinariPaths::resolve: no data/main_data.hdf5 in '" + path + "'");
+      if (fs::is_regular_file(p / "data" / "main_data.hdf5", ec))
+        p = p / "data" / "main_data.hdf5";
+      else if (fs::is_regular_file(p / "main_data.hdf5", ec))
+        p = p / "main_data.hdf5";
+      else
+        throw IoError("MinariPaths::resolve: no data/main_data.hdf5 in '" + path + "'");
     }
     return {p.string(), (p.parent_path() / "metadata.json").string()};
   }
@@ -70,12 +73,15 @@ namespace detail {
 inline std::string json_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '"' || c == '\\') { o += '\\'; o += c; }
-    else if (static_cast<unsigned char>(c) < 0x20) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\u%04x", c);
       o += buf;
-    } else o += c;
+    } else
+      o += c;
   }
   return o;
 }
@@ -86,8 +92,8 @@ inline std::string json_box(Index dim) {
     lo += (i ? ", " : "") + std::string("-Infinity");
     hi += (i ? ", " : "") + std::string("Infinity");
   }
-  return R"({"type": "Box", "dtype": "float32", "shape": [)" + std::to_string(dim) + R"(], "low": [)" + lo +
-         R"(], "high": [)" + hi + "]}";
+  return R"({"type": "Box", "dtype": "float32", "shape": [)" + std::to_string(dim) +
+         R"(], "low": [)" + lo + R"(], "high": [)" + hi + "]}";
 }
 
 /// Episode group names "episode_<id>" sorted by id; DataError unless ids are 0..E-1.
@@ -96,7 +102,8 @@ inline std::vector<std::string> minari_episodes(const h5::Group& root) {
   for (const auto& name : root.members()) {
     if (name.rfind("episode_", 0) != 0) continue;
     const std::string num = name.substr(8);
-    if (num.empty() || num.size() > 12 || !std::all_of(num.begin(), num.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    if (num.empty() || num.size() > 12 ||
+        !std::all_of(num.begin(), num.end(), [](char c) { return c >= '0' && c <= '9'; }))
       fail<DataError>("read_minari", "episode group name '" + name + "' in '" + root.file() + "'");
     eps.emplace_back(std::stoll(num), name);
   }
@@ -104,7 +111,8 @@ inline std::vector<std::string> minari_episodes(const h5::Group& root) {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < eps.size(); ++i) {
     if (eps[i].first != static_cast<long long>(i))
-      fail<DataError>("read_minari", "episode ids", eps[i].second, "episode_" + std::to_string(i) + " ('" + root.file() + "')");
+      fail<DataError>("read_minari", "episode ids", eps[i].second,
+                      "episode_" + std::to_string(i) + " ('" + root.file() + "')");
     out.push_back(eps[i].second);
   }
   return out;
@@ -123,25 +131,38 @@ inline Dataset read_minari(const std::string& path) {
   const auto file = h5::File::open(paths.hdf5);
   const auto& root = file.root();
   const auto names = detail::minari_episodes(root);
-  if (names.empty()) fail<DataError>("read_minari", "no episode_{i} groups in '" + paths.hdf5 + "'");
+  if (names.empty())
+    fail<DataError>("read_minari", "no episode_{i} groups in '" + paths.hdf5 + "'");
   std::vector<std::string> notes;
-  struct Ep { Mat<float> obs, act; std::vector<float> rew; std::vector<std::uint8_t> term, trunc; std::map<std::string, NdArray> infos; };
+  struct Ep {
+    Mat<float> obs, act;
+    std::vector<float> rew;
+    std::vector<std::uint8_t> term, trunc;
+    std::map<std::string, NdArray> infos;
+  };
   std::vector<Ep> eps;
   Index total = 0, obs_dim = -1, act_dim = -1;
   for (const auto& name : names) {
     const auto g = root.group(name);
     for (const char* key : {"observations", "actions", "rewards", "terminations", "truncations"}) {
-      if (!g.exists(key)) fail<DataError>("read_minari", std::string("missing key '") + name + "/" + key + "' in '" + paths.hdf5 + "'");
+      if (!g.exists(key))
+        fail<DataError>("read_minari", std::string("missing key '") + name + "/" + key + "' in '" +
+                                           paths.hdf5 + "'");
       if (g.kind(key) != h5::Kind::Dataset)
-        fail<DataError>("read_minari", name + "/" + key + " is a group (Dict/Tuple spaces are not supported) in '" + paths.hdf5 + "'");
+        fail<DataError>("read_minari",
+                        name + "/" + key +
+                            " is a group (Dict/Tuple spaces are not supported) in '" + paths.hdf5 +
+                            "'");
     }
     Ep e;
     auto mat = [&](const char* key, bool allow_vector) {
       const auto ds = g.dataset(key);
       const auto s = ds.shape();
       if (!(s.size() == 2 || (allow_vector && s.size() == 1)))
-        fail<DataError>("read_minari", name + "/" + key + " rank", s.size(), allow_vector ? "1 or 2" : "2");
-      if (ds.dtype() != DType::Float32 && notes.size() < 16) notes.push_back(name + "/" + key + ": " + dtype_name(ds.dtype()) + " converted to float32");
+        fail<DataError>("read_minari", name + "/" + key + " rank", s.size(),
+                        allow_vector ? "1 or 2" : "2");
+      if (ds.dtype() != DType::Float32 && notes.size() < 16)
+        notes.push_back(name + "/" + key + ": " + dtype_name(ds.dtype()) + " converted to float32");
       Mat<float> m(static_cast<Index>(s[0]), s.size() == 2 ? static_cast<Index>(s[1]) : 1);
       ds.read_into(m.data(), static_cast<std::size_t>(m.size()));
       return m;
@@ -149,23 +170,30 @@ inline Dataset read_minari(const std::string& path) {
     auto vec = [&](const char* key) {
       auto ds = g.dataset(key);
       const auto s = ds.shape();
-      if (!(s.size() == 1 || (s.size() == 2 && s[1] == 1))) fail<DataError>("read_minari", name + "/" + key + " rank", s.size(), "(T) or (T, 1)");
+      if (!(s.size() == 1 || (s.size() == 2 && s[1] == 1)))
+        fail<DataError>("read_minari", name + "/" + key + " rank", s.size(), "(T) or (T, 1)");
       return ds;
     };
     e.obs = mat("observations", false);
     e.act = mat("actions", true);
     const Index T = e.act.rows();
     if (e.obs.rows() != T + 1)
-      fail<DataError>("read_minari", name + "/observations rows", e.obs.rows(), std::to_string(T + 1) + " (actions rows + 1)");
+      fail<DataError>("read_minari", name + "/observations rows", e.obs.rows(),
+                      std::to_string(T + 1) + " (actions rows + 1)");
     if (obs_dim >= 0 && (e.obs.cols() != obs_dim || e.act.cols() != act_dim))
-      fail<DataError>("read_minari", name + " observation/action dims", shape_str(e.obs.cols(), e.act.cols()), shape_str(obs_dim, act_dim));
+      fail<DataError>("read_minari", name + " observation/action dims",
+                      shape_str(e.obs.cols(), e.act.cols()), shape_str(obs_dim, act_dim));
     obs_dim = e.obs.cols();
     act_dim = e.act.cols();
     e.rew = vec("rewards").read<float>();
     e.term = vec("terminations").read_bool();
     e.trunc = vec("truncations").read_bool();
-    for (auto [key, got] : {std::pair{"rewards", e.rew.size()}, {"terminations", e.term.size()}, {"truncations", e.trunc.size()}})
-      if (static_cast<Index>(got) != T) fail<DataError>("read_minari", name + "/" + key + " length", got, std::to_string(T) + " (actions rows)");
+    for (auto [key, got] : {std::pair{"rewards", e.rew.size()},
+                            {"terminations", e.term.size()},
+                            {"truncations", e.trunc.size()}})
+      if (static_cast<Index>(got) != T)
+        fail<DataError>("read_minari", name + "/" + key + " length", got,
+                        std::to_string(T) + " (actions rows)");
     if (T == 0) fail<DataError>("read_minari", name + " steps", 0, ">= 1");
     if (g.exists("infos") && g.kind("infos") == h5::Kind::Group) {
       const auto ig = g.group("infos");
@@ -175,7 +203,8 @@ inline Dataset read_minari(const std::string& path) {
         const auto s = ds.shape();
         if (!ds.type().supported() || ds.dtype() == DType::String || s.empty() ||
             (s[0] != static_cast<std::size_t>(T) && s[0] != static_cast<std::size_t>(T) + 1)) {
-          if (notes.size() < 16) notes.push_back(name + "/infos/" + m.path + ": skipped (not per-step numeric)");
+          if (notes.size() < 16)
+            notes.push_back(name + "/infos/" + m.path + ": skipped (not per-step numeric)");
           continue;
         }
         NdArray a = ds.read_array();
@@ -216,9 +245,13 @@ inline Dataset read_minari(const std::string& path) {
     for (const auto& e : eps) {
       auto it = e.infos.find(key);
       ok = ok && it != e.infos.end() && it->second.dtype == first.dtype &&
-           std::equal(it->second.shape.begin() + 1, it->second.shape.end(), first.shape.begin() + 1, first.shape.end());
+           std::equal(it->second.shape.begin() + 1, it->second.shape.end(), first.shape.begin() + 1,
+                      first.shape.end());
     }
-    if (!ok) { notes.push_back(key + ": skipped (not in every episode with one dtype/shape)"); continue; }
+    if (!ok) {
+      notes.push_back(key + ": skipped (not in every episode with one dtype/shape)");
+      continue;
+    }
     NdArray all = first;
     all.shape[0] = static_cast<std::size_t>(total);
     all.bytes.clear();
@@ -238,7 +271,9 @@ inline Dataset read_minari(const std::string& path) {
     notes.push_back("no metadata.json beside " + paths.hdf5);
   }
   Dataset d(std::move(a));
-  if (forced > 0) d.add_problem(std::to_string(forced) + " episodes end with neither termination nor truncation: marked as timeouts");
+  if (forced > 0)
+    d.add_problem(std::to_string(forced) +
+                  " episodes end with neither termination nor truncation: marked as timeouts");
   for (auto& n : notes) d.add_problem(std::move(n));
   return d;
 }
@@ -246,7 +281,8 @@ inline Dataset read_minari(const std::string& path) {
 /// Writes `d` as a Minari dataset: `<dir>/data/main_data.hdf5` and `<dir>/data/metadata.json`
 /// (if `out` ends in `.hdf5` it names main_data.hdf5 itself and metadata.json goes beside it).
 /// Each file is written atomically. Returns the problems found (final observations repeated).
-inline std::vector<std::string> write_minari(const std::string& out, const Dataset& d, const MinariWriteOptions& opt = {}) {
+inline std::vector<std::string> write_minari(const std::string& out, const Dataset& d,
+                                             const MinariWriteOptions& opt = {}) {
   namespace fs = std::filesystem;
   fs::path h5path(out);
   std::string id = opt.dataset_id;
@@ -257,7 +293,9 @@ inline std::vector<std::string> write_minari(const std::string& out, const Datas
     if (id.empty()) id = fs::path(out).lexically_normal().parent_path().filename().string();
     std::error_code ec;
     fs::create_directories(h5path / "data", ec);
-    if (ec) throw IoError("write_minari: cannot create directory '" + (h5path / "data").string() + "' (" + ec.message() + ")");
+    if (ec)
+      throw IoError("write_minari: cannot create directory '" + (h5path / "data").string() + "' (" +
+                    ec.message() + ")");
     h5path = h5path / "data" / "main_data.hdf5";
   }
   std::vector<std::string> problems;
@@ -273,8 +311,12 @@ inline std::vector<std::string> write_minari(const std::string& out, const Datas
       const auto g = root.create_group("episode_" + std::to_string(k), true);
       Mat<float> obs(e.length + 1, d.obs_dim());
       obs.topRows(e.length) = d.observations().middleRows(e.start, e.length);
-      if (d.has_next_observations()) obs.row(e.length) = d.next_observations().row(e.end() - 1);
-      else { obs.row(e.length) = d.observations().row(e.end() - 1); ++repeated; }
+      if (d.has_next_observations())
+        obs.row(e.length) = d.next_observations().row(e.end() - 1);
+      else {
+        obs.row(e.length) = d.observations().row(e.end() - 1);
+        ++repeated;
+      }
       g.write("observations", obs, z);
       const Mat<float> act = d.actions().middleRows(e.start, e.length);
       g.write("actions", act, z);
@@ -287,8 +329,10 @@ inline std::vector<std::string> write_minari(const std::string& out, const Datas
         NdArray part = arr;
         const std::size_t row_bytes = arr.bytes.size() / arr.shape[0];
         part.shape[0] = T;
-        part.bytes.assign(arr.bytes.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(e.start) * row_bytes),
-                          arr.bytes.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(e.end()) * row_bytes));
+        part.bytes.assign(arr.bytes.begin() + static_cast<std::ptrdiff_t>(
+                                                  static_cast<std::size_t>(e.start) * row_bytes),
+                          arr.bytes.begin() + static_cast<std::ptrdiff_t>(
+                                                  static_cast<std::size_t>(e.end()) * row_bytes));
         g.write_array(key, part, z);
       }
       const auto r = d.rewards().segment(e.start, e.length).cast<double>();
@@ -304,20 +348,26 @@ inline std::vector<std::string> write_minari(const std::string& out, const Datas
     file.commit();
   }
   std::size_t dropped = 0;
-  for (const auto& [key, arr] : d.extras()) dropped += key.rfind("infos/", 0) != 0 || !d.is_per_step(key, arr);
+  for (const auto& [key, arr] : d.extras())
+    dropped += key.rfind("infos/", 0) != 0 || !d.is_per_step(key, arr);
   if (dropped > 0)
-    problems.push_back(std::to_string(dropped) + " keys other than per-step infos/* (metadata/*, ...) have no place in the Minari layout and were not written");
+    problems.push_back(std::to_string(dropped) +
+                       " keys other than per-step infos/* (metadata/*, ...) have no place in the "
+                       "Minari layout and were not written");
   if (repeated > 0)
-    problems.push_back("no next_observations: the final observation of " + std::to_string(repeated) +
-                       " episodes repeats the last one");
+    problems.push_back("no next_observations: the final observation of " +
+                       std::to_string(repeated) + " episodes repeats the last one");
   std::ostringstream js;
   js << std::setprecision(17);
-  js << "{\"dataset_id\": \"" << detail::json_escape(id) << "\", \"total_episodes\": " << d.episodes().size()
-     << ", \"total_steps\": " << d.size() << ", \"data_format\": \"hdf5\", \"observation_space\": "
-     << detail::json_box(d.obs_dim()) << ", \"action_space\": " << detail::json_box(d.act_dim())
-     << ", \"env_spec\": null, \"eval_env_spec\": null, \"algorithm_name\": \"" << detail::json_escape(opt.algorithm_name)
+  js << "{\"dataset_id\": \"" << detail::json_escape(id)
+     << "\", \"total_episodes\": " << d.episodes().size() << ", \"total_steps\": " << d.size()
+     << ", \"data_format\": \"hdf5\", \"observation_space\": " << detail::json_box(d.obs_dim())
+     << ", \"action_space\": " << detail::json_box(d.act_dim())
+     << ", \"env_spec\": null, \"eval_env_spec\": null, \"algorithm_name\": \""
+     << detail::json_escape(opt.algorithm_name)
      << "\", \"author\": [], \"author_email\": [], \"code_permalink\": \"\", \"minari_version\": \""
-     << detail::json_escape(opt.minari_version) << "\", \"requirements\": [], \"jpeg_encoding\": false}\n";
+     << detail::json_escape(opt.minari_version)
+     << "\", \"requirements\": [], \"jpeg_encoding\": false}\n";
   write_file_atomic((h5path.parent_path() / "metadata.json").string(), js.str());
   return problems;
 }

@@ -33,7 +33,8 @@ class AtomicFile {
   /// Creates the (empty) temporary file `<target>.tmp-XXXXXX`; throws IoError if the directory
   /// does not exist or is not writable.
   explicit AtomicFile(std::string target) : target_(std::move(target)) {
-    if (target_.empty()) throw IoError("AtomicFile::AtomicFile: empty path (got \"\", expected a file name)");
+    if (target_.empty())
+      throw IoError("AtomicFile::AtomicFile: empty path (got \"\", expected a file name)");
     std::string pattern = target_ + ".tmp-XXXXXX";
     std::vector<char> buf(pattern.begin(), pattern.end());
     buf.push_back('\0');
@@ -62,7 +63,8 @@ class AtomicFile {
 
   /// Renames the temporary file onto the target (flushing it to disk first).
   void commit() {
-    if (done_) throw LogicError("AtomicFile::commit: already committed or discarded ('" + target_ + "')");
+    if (done_)
+      throw LogicError("AtomicFile::commit: already committed or discarded ('" + target_ + "')");
     sync_file(temp_);
     std::error_code ec;
     std::filesystem::rename(temp_, target_, ec);

@@ -60,17 +60,20 @@ enum class StringKind { Fixed, Variable };
 namespace detail {
 /// Element type a caller may read into / write from.
 template <class T>
-inline constexpr bool kIoType = std::is_same_v<T, float> || std::is_same_v<T, double> ||
-                                std::is_same_v<T, std::int8_t> || std::is_same_v<T, std::int16_t> ||
-                                std::is_same_v<T, std::int32_t> || std::is_same_v<T, std::int64_t> ||
-                                std::is_same_v<T, std::uint8_t> || std::is_same_v<T, std::uint16_t> ||
-                                std::is_same_v<T, std::uint32_t> || std::is_same_v<T, std::uint64_t>;
+inline constexpr bool kIoType =
+    std::is_same_v<T, float> || std::is_same_v<T, double> || std::is_same_v<T, std::int8_t> ||
+    std::is_same_v<T, std::int16_t> || std::is_same_v<T, std::int32_t> ||
+    std::is_same_v<T, std::int64_t> || std::is_same_v<T, std::uint8_t> ||
+    std::is_same_v<T, std::uint16_t> || std::is_same_v<T, std::uint32_t> ||
+    std::is_same_v<T, std::uint64_t>;
 
 inline std::size_t checked_count(const Shape& s, const Where& w) {
   std::size_t n = 1;
   for (auto d : s)
-    if (d != 0 && n > std::numeric_limits<std::size_t>::max() / 8 / d) w.fail_data("implausible shape of");
-    else n *= d;
+    if (d != 0 && n > std::numeric_limits<std::size_t>::max() / 8 / d)
+      w.fail_data("implausible shape of");
+    else
+      n *= d;
   return n;
 }
 }  // namespace detail
@@ -82,7 +85,9 @@ class Space {
   /// Dimensions; empty for a scalar. Throws DataError for null/invalid spaces.
   [[nodiscard]] Shape shape() const {
     const int rank = H5Sget_simple_extent_ndims(h_.get());
-    if (rank < 0 || rank > 32) throw DataError("h5::Space::shape: invalid dataspace (got rank " + std::to_string(rank) + ")");
+    if (rank < 0 || rank > 32)
+      throw DataError("h5::Space::shape: invalid dataspace (got rank " + std::to_string(rank) +
+                      ")");
     std::vector<hsize_t> d(static_cast<std::size_t>(rank));
     if (rank > 0) H5Sget_simple_extent_dims(h_.get(), d.data(), nullptr);
     return Shape(d.begin(), d.end());
@@ -92,7 +97,8 @@ class Space {
   static Space of(const Shape& shape) {
     if (shape.empty()) return Space(detail::Handle(H5Screate(H5S_SCALAR), H5Sclose));
     std::vector<hsize_t> d(shape.begin(), shape.end());
-    return Space(detail::Handle(H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr), H5Sclose));
+    return Space(
+        detail::Handle(H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr), H5Sclose));
   }
 
  private:
@@ -106,7 +112,9 @@ class Type {
   [[nodiscard]] bool supported() const { return info_.ok; }
   /// synthrl dtype (enums other than h5py's bool report their integer base).
   [[nodiscard]] DType dtype() const {
-    if (!info_.ok) throw DataError("h5::Type::dtype: unsupported dtype (got " + info_.what + ", expected numeric or string)");
+    if (!info_.ok)
+      throw DataError("h5::Type::dtype: unsupported dtype (got " + info_.what +
+                      ", expected numeric or string)");
     return info_.dtype;
   }
   /// "float32", ..., or the unsupported class ("compound").
@@ -125,7 +133,9 @@ class Attribute {
   Attribute(detail::Handle h, std::string file, std::string object)
       : h_(std::move(h)), file_(std::move(file)), object_(std::move(object)) {}
   [[nodiscard]] Type type() const { return Type(detail::Handle(H5Aget_type(h_.get()), H5Tclose)); }
-  [[nodiscard]] Shape shape() const { return Space(detail::Handle(H5Aget_space(h_.get()), H5Sclose)).shape(); }
+  [[nodiscard]] Shape shape() const {
+    return Space(detail::Handle(H5Aget_space(h_.get()), H5Sclose)).shape();
+  }
   /// A one-element numeric attribute as T (checked conversion; bools give 0/1).
   template <class T>
   [[nodiscard]] T read_scalar() const {
@@ -152,8 +162,8 @@ class Attribute {
   [[nodiscard]] std::string read_string() const {
     const Type t = type();
     const Space s(detail::Handle(H5Aget_space(h_.get()), H5Sclose));
-    return detail::read_string({"h5::Attribute::read_string", file_, object_}, detail::Reader{h_.get(), true},
-                               t.id(), s.id());
+    return detail::read_string({"h5::Attribute::read_string", file_, object_},
+                               detail::Reader{h_.get(), true}, t.id(), s.id());
   }
 
  private:
@@ -169,7 +179,9 @@ class Object {
   [[nodiscard]] const std::string& path() const { return path_; }
   [[nodiscard]] hid_t id() const { return h_.get(); }
 
-  [[nodiscard]] bool has_attr(const std::string& name) const { return H5Aexists(h_.get(), name.c_str()) > 0; }
+  [[nodiscard]] bool has_attr(const std::string& name) const {
+    return H5Aexists(h_.get(), name.c_str()) > 0;
+  }
   /// Attribute names in name order.
   [[nodiscard]] std::vector<std::string> attr_names() const {
     std::vector<std::string> out;
@@ -179,21 +191,27 @@ class Object {
       return 0;
     };
     if (H5Aiterate2(h_.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, cb, &out) < 0)
-      throw IoError(detail::message("h5::Object::attr_names", "cannot list attributes of", file_, path_));
+      throw IoError(
+          detail::message("h5::Object::attr_names", "cannot list attributes of", file_, path_));
     return out;
   }
   /// Opens attribute `name`; DataError naming it if missing.
   [[nodiscard]] Attribute attribute(const std::string& name) const {
     if (!has_attr(name))
-      throw DataError(detail::message("h5::Object::attribute", "missing attribute '" + name + "' on", file_, path_));
+      throw DataError(detail::message("h5::Object::attribute",
+                                      "missing attribute '" + name + "' on", file_, path_));
     detail::Handle a(H5Aopen(h_.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
-    if (!a.valid()) throw IoError(detail::message("h5::Object::attribute", "cannot open attribute '" + name + "' of", file_, path_));
+    if (!a.valid())
+      throw IoError(detail::message("h5::Object::attribute",
+                                    "cannot open attribute '" + name + "' of", file_, path_));
     return Attribute(std::move(a), file_, path_ + "@" + name);
   }
   template <class T>
   [[nodiscard]] T read_attr(const std::string& name) const {
-    if constexpr (std::is_same_v<T, std::string>) return attribute(name).read_string();
-    else return attribute(name).template read_scalar<T>();
+    if constexpr (std::is_same_v<T, std::string>)
+      return attribute(name).read_string();
+    else
+      return attribute(name).template read_scalar<T>();
   }
   /// Writes (or replaces) a scalar numeric attribute stored as T.
   template <class T>
@@ -208,7 +226,8 @@ class Object {
     }
   }
   /// Writes (or replaces) a string attribute; Variable = h5py `str`, Fixed = numpy bytes.
-  void write_attr(const std::string& name, const std::string& value, StringKind kind = StringKind::Variable) const {
+  void write_attr(const std::string& name, const std::string& value,
+                  StringKind kind = StringKind::Variable) const {
     const auto t = detail::string_type(value, kind == StringKind::Variable);
     if (kind == StringKind::Variable) {
       const char* p = value.c_str();
@@ -218,16 +237,21 @@ class Object {
       write_attr_raw(name, t.get(), Space::of({}), padded.data());
     }
   }
-  void write_attr(const std::string& name, const char* value) const { write_attr(name, std::string(value)); }
+  void write_attr(const std::string& name, const char* value) const {
+    write_attr(name, std::string(value));
+  }
 
  protected:
   Object(detail::Handle h, std::string file, std::string path)
       : h_(std::move(h)), file_(std::move(file)), path_(std::move(path)) {}
-  void write_attr_raw(const std::string& name, hid_t type, const Space& space, const void* data) const {
+  void write_attr_raw(const std::string& name, hid_t type, const Space& space,
+                      const void* data) const {
     if (has_attr(name)) H5Adelete(h_.get(), name.c_str());
-    detail::Handle a(H5Acreate2(h_.get(), name.c_str(), type, space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+    detail::Handle a(H5Acreate2(h_.get(), name.c_str(), type, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+                     H5Aclose);
     if (!a.valid() || H5Awrite(a.get(), type, data) < 0)
-      throw IoError(detail::message("h5::Object::write_attr", "cannot write attribute '" + name + "' of", file_, path_));
+      throw IoError(detail::message("h5::Object::write_attr",
+                                    "cannot write attribute '" + name + "' of", file_, path_));
   }
   std::string child_path(const std::string& rel) const {
     return path_ == "/" ? "/" + rel : path_ + "/" + rel;
@@ -239,4 +263,5 @@ class Object {
 
 }  // namespace synthrl::h5
 
+#include "synthrl/io/detail/hdf5_file.hpp"
 #include "synthrl/io/detail/hdf5_objects.hpp"

@@ -39,8 +39,8 @@ inline std::string error_text() {
 }
 
 /// "<where>: <what> '<file>:<object>' [(hdf5: <why>)]".
-inline std::string message(const std::string& where, const std::string& what, const std::string& file,
-                           const std::string& object) {
+inline std::string message(const std::string& where, const std::string& what,
+                           const std::string& file, const std::string& object) {
   std::string m = where + ": " + what + " '" + file;
   if (!object.empty()) m += ":" + object;
   m += "'";
@@ -82,17 +82,29 @@ class Handle {
 /// Native memory type of a numeric DType (not Bool/String). Library-owned: do not close.
 inline hid_t native_type(DType t) {
   switch (t) {
-    case DType::Float32: return H5T_NATIVE_FLOAT;
-    case DType::Float64: return H5T_NATIVE_DOUBLE;
-    case DType::Int8: return H5T_NATIVE_INT8;
-    case DType::Int16: return H5T_NATIVE_INT16;
-    case DType::Int32: return H5T_NATIVE_INT32;
-    case DType::Int64: return H5T_NATIVE_INT64;
-    case DType::UInt8: return H5T_NATIVE_UINT8;
-    case DType::UInt16: return H5T_NATIVE_UINT16;
-    case DType::UInt32: return H5T_NATIVE_UINT32;
-    case DType::UInt64: return H5T_NATIVE_UINT64;
-    case DType::Bool: case DType::String: break;
+    case DType::Float32:
+      return H5T_NATIVE_FLOAT;
+    case DType::Float64:
+      return H5T_NATIVE_DOUBLE;
+    case DType::Int8:
+      return H5T_NATIVE_INT8;
+    case DType::Int16:
+      return H5T_NATIVE_INT16;
+    case DType::Int32:
+      return H5T_NATIVE_INT32;
+    case DType::Int64:
+      return H5T_NATIVE_INT64;
+    case DType::UInt8:
+      return H5T_NATIVE_UINT8;
+    case DType::UInt16:
+      return H5T_NATIVE_UINT16;
+    case DType::UInt32:
+      return H5T_NATIVE_UINT32;
+    case DType::UInt64:
+      return H5T_NATIVE_UINT64;
+    case DType::Bool:
+    case DType::String:
+      break;
   }
   return H5I_INVALID_HID;
 }
@@ -109,11 +121,20 @@ inline Handle bool_type() {
 /// Integer DType from size and sign; false if no match.
 inline bool int_dtype(std::size_t size, bool is_signed, DType& out) {
   switch (size) {
-    case 1: out = is_signed ? DType::Int8 : DType::UInt8; return true;
-    case 2: out = is_signed ? DType::Int16 : DType::UInt16; return true;
-    case 4: out = is_signed ? DType::Int32 : DType::UInt32; return true;
-    case 8: out = is_signed ? DType::Int64 : DType::UInt64; return true;
-    default: return false;
+    case 1:
+      out = is_signed ? DType::Int8 : DType::UInt8;
+      return true;
+    case 2:
+      out = is_signed ? DType::Int16 : DType::UInt16;
+      return true;
+    case 4:
+      out = is_signed ? DType::Int32 : DType::UInt32;
+      return true;
+    case 8:
+      out = is_signed ? DType::Int64 : DType::UInt64;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -144,8 +165,10 @@ inline bool is_h5py_bool(hid_t enum_type) {
     if (H5Tget_member_value(enum_type, i, raw) < 0) return false;
     if (H5Tconvert(super.get(), H5T_NATIVE_INT64, 1, raw, nullptr, H5P_DEFAULT) < 0) return false;
     std::memcpy(&v, raw, sizeof v);
-    if (n == "FALSE") vf = v;
-    else if (n == "TRUE") vt = v;
+    if (n == "FALSE")
+      vf = v;
+    else if (n == "TRUE")
+      vt = v;
   }
   return vf == 0 && vt == 1;
 }
@@ -156,9 +179,14 @@ inline TypeInfo classify(hid_t type) {
   const std::size_t size = H5Tget_size(type);
   switch (cls) {
     case H5T_FLOAT:
-      if (size == 4) { info.ok = true; info.dtype = DType::Float32; }
-      else if (size == 8) { info.ok = true; info.dtype = DType::Float64; }
-      else info.what = "float of " + std::to_string(size) + " bytes";
+      if (size == 4) {
+        info.ok = true;
+        info.dtype = DType::Float32;
+      } else if (size == 8) {
+        info.ok = true;
+        info.dtype = DType::Float64;
+      } else
+        info.what = "float of " + std::to_string(size) + " bytes";
       return info;
     case H5T_INTEGER:
       info.ok = int_dtype(size, H5Tget_sign(type) == H5T_SGN_2, info.dtype);
@@ -176,15 +204,34 @@ inline TypeInfo classify(hid_t type) {
       info.dtype = is_h5py_bool(type) ? DType::Bool : info.base;
       return info;
     }
-    case H5T_STRING: info.ok = true; info.dtype = DType::String; return info;
-    case H5T_COMPOUND: info.what = "compound"; return info;
-    case H5T_BITFIELD: info.what = "bitfield"; return info;
-    case H5T_OPAQUE: info.what = "opaque"; return info;
-    case H5T_REFERENCE: info.what = "reference"; return info;
-    case H5T_VLEN: info.what = "variable-length sequence"; return info;
-    case H5T_ARRAY: info.what = "array type"; return info;
-    case H5T_TIME: info.what = "time"; return info;
-    default: info.what = "unknown type class"; return info;
+    case H5T_STRING:
+      info.ok = true;
+      info.dtype = DType::String;
+      return info;
+    case H5T_COMPOUND:
+      info.what = "compound";
+      return info;
+    case H5T_BITFIELD:
+      info.what = "bitfield";
+      return info;
+    case H5T_OPAQUE:
+      info.what = "opaque";
+      return info;
+    case H5T_REFERENCE:
+      info.what = "reference";
+      return info;
+    case H5T_VLEN:
+      info.what = "variable-length sequence";
+      return info;
+    case H5T_ARRAY:
+      info.what = "array type";
+      return info;
+    case H5T_TIME:
+      info.what = "time";
+      return info;
+    default:
+      info.what = "unknown type class";
+      return info;
   }
 }
 

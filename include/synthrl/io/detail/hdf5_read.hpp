@@ -71,28 +71,45 @@ void store_int_checked(const Where& w, S v, std::size_t i, T& out) {
     else  // unsigned -> signed
       ok = v <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
     if (!ok)
-      w.fail_data("value " + std::to_string(v) + " at index " + std::to_string(i) + " does not fit " +
-                  dtype_name(dtype_of<T>()) + " in");
+      w.fail_data("value " + std::to_string(v) + " at index " + std::to_string(i) +
+                  " does not fit " + dtype_name(dtype_of<T>()) + " in");
     out = static_cast<T>(v);
   }
 }
 
 /// Decodes `n` native integers of dtype `base` from `raw` as int64 (uint64 > int64 max fails).
-inline void decode_ints(const Where& w, DType base, const std::vector<unsigned char>& raw, std::size_t n,
-                        std::vector<std::int64_t>& out) {
+inline void decode_ints(const Where& w, DType base, const std::vector<unsigned char>& raw,
+                        std::size_t n, std::vector<std::int64_t>& out) {
   out.resize(n);
   const std::size_t sz = dtype_size(base);
   for (std::size_t i = 0; i < n; ++i) {
     const unsigned char* p = raw.data() + i * sz;
-    auto get = [p](auto v) { std::memcpy(&v, p, sizeof v); return v; };
+    auto get = [p](auto v) {
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    };
     switch (base) {
-      case DType::Int8: out[i] = get(std::int8_t{}); break;
-      case DType::Int16: out[i] = get(std::int16_t{}); break;
-      case DType::Int32: out[i] = get(std::int32_t{}); break;
-      case DType::Int64: out[i] = get(std::int64_t{}); break;
-      case DType::UInt8: out[i] = get(std::uint8_t{}); break;
-      case DType::UInt16: out[i] = get(std::uint16_t{}); break;
-      case DType::UInt32: out[i] = get(std::uint32_t{}); break;
+      case DType::Int8:
+        out[i] = get(std::int8_t{});
+        break;
+      case DType::Int16:
+        out[i] = get(std::int16_t{});
+        break;
+      case DType::Int32:
+        out[i] = get(std::int32_t{});
+        break;
+      case DType::Int64:
+        out[i] = get(std::int64_t{});
+        break;
+      case DType::UInt8:
+        out[i] = get(std::uint8_t{});
+        break;
+      case DType::UInt16:
+        out[i] = get(std::uint16_t{});
+        break;
+      case DType::UInt32:
+        out[i] = get(std::uint32_t{});
+        break;
       default: {
         const std::uint64_t u = get(std::uint64_t{});
         if (u > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
@@ -123,15 +140,18 @@ void read_numeric(const Where& w, const Reader& rd, hid_t file_type, const TypeI
     std::vector<std::int64_t> v;
     decode_ints(w, info.base, raw, n, v);
     for (std::size_t i = 0; i < n; ++i) {
-      if (as_bool) out[i] = static_cast<T>(v[i] != 0);
-      else store_int_checked(w, v[i], i, out[i]);
+      if (as_bool)
+        out[i] = static_cast<T>(v[i] != 0);
+      else
+        store_int_checked(w, v[i], i, out[i]);
     }
   } else if (dtype_is_float(info.dtype)) {
     std::vector<double> v(n);
     if (rd(H5T_NATIVE_DOUBLE, v.data()) < 0) w.fail_io("cannot read");
     for (std::size_t i = 0; i < n; ++i) {
       if (as_bool) {
-        if (std::isnan(v[i])) w.fail_data("NaN at index " + std::to_string(i) + " of a boolean read from");
+        if (std::isnan(v[i]))
+          w.fail_data("NaN at index " + std::to_string(i) + " of a boolean read from");
         out[i] = static_cast<T>(v[i] != 0.0);
       } else {
         store_checked(w, v[i], i, out[i]);
@@ -141,25 +161,30 @@ void read_numeric(const Where& w, const Reader& rd, hid_t file_type, const TypeI
     std::vector<std::uint64_t> v(n);
     if (rd(H5T_NATIVE_UINT64, v.data()) < 0) w.fail_io("cannot read");
     for (std::size_t i = 0; i < n; ++i) {
-      if (as_bool) out[i] = static_cast<T>(v[i] != 0);
-      else store_int_checked(w, v[i], i, out[i]);
+      if (as_bool)
+        out[i] = static_cast<T>(v[i] != 0);
+      else
+        store_int_checked(w, v[i], i, out[i]);
     }
   } else {
     std::vector<std::int64_t> v(n);
     if (rd(H5T_NATIVE_INT64, v.data()) < 0) w.fail_io("cannot read");
     for (std::size_t i = 0; i < n; ++i) {
-      if (as_bool) out[i] = static_cast<T>(v[i] != 0);
-      else store_int_checked(w, v[i], i, out[i]);
+      if (as_bool)
+        out[i] = static_cast<T>(v[i] != 0);
+      else
+        store_int_checked(w, v[i], i, out[i]);
     }
   }
 }
 
 /// Reads a one-element string (fixed or variable length) of type `file_type`.
 inline std::string read_string(const Where& w, const Reader& rd, hid_t file_type, hid_t space) {
-  if (H5Tget_class(file_type) != H5T_STRING) w.fail_data("dtype (got non-string, expected string) in");
+  if (H5Tget_class(file_type) != H5T_STRING)
+    w.fail_data("dtype (got non-string, expected string) in");
   if (H5Sget_simple_extent_npoints(space) != 1)
-    w.fail_data("string value is not a scalar (got " + std::to_string(H5Sget_simple_extent_npoints(space)) +
-                " elements, expected 1) in");
+    w.fail_data("string value is not a scalar (got " +
+                std::to_string(H5Sget_simple_extent_npoints(space)) + " elements, expected 1) in");
   const htri_t vlen = H5Tis_variable_str(file_type);
   if (vlen < 0) w.fail_io("cannot inspect string type of");
   if (vlen > 0) {
@@ -178,7 +203,8 @@ inline std::string read_string(const Where& w, const Reader& rd, hid_t file_type
     return s;
   }
   const std::size_t size = H5Tget_size(file_type);
-  if (size == 0 || size > (std::size_t{1} << 30)) w.fail_data("implausible string size " + std::to_string(size) + " in");
+  if (size == 0 || size > (std::size_t{1} << 30))
+    w.fail_data("implausible string size " + std::to_string(size) + " in");
   Handle mem(H5Tcopy(file_type), H5Tclose);
   std::vector<char> buf(size + 1, '\0');
   if (rd(mem.get(), buf.data()) < 0) w.fail_io("cannot read string");
