@@ -3,3 +3,6 @@ synthrl_add_test(test_nn SOURCES test_layers.cpp test_modules.cpp test_gpt.cpp t
 # EIGEN_RUNTIME_NO_MALLOC, which must not leak into other translation units.
 synthrl_add_test(test_nn_alloc SOURCES test_no_alloc.cpp LABELS nn)
 synthrl_add_test(test_nn_alloc_large SOURCES test_no_alloc_large.cpp LABELS nn slow)
+if(TARGET synthrl::openmp)
+  synthrl_add_test(test_nn_threads SOURCES test_threads.cpp LIBS synthrl::openmp LABELS nn)
+endif()

@@ -34,11 +34,13 @@
 #include <cmath>
 #include <concepts>
 #include <limits>
+#include <vector>
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/detail/gemm.hpp"
+#include "synthrl/nn/detail/parallel.hpp"
 #include "synthrl/nn/dropout.hpp"
 #include "synthrl/nn/gpt_config.hpp"
 #include "synthrl/nn/init.hpp"
@@ -84,49 +86,11 @@ class CausalSelfAttention {
     require_forwarded("CausalSelfAttention::backward", att_);
     check_shape("CausalSelfAttention::backward", "dout", dout, B_ * T_, C_);
     const Mat<T>& dY = c_proj_.backward(resid_drop_.backward(dout));  // (B*T, C)
-    const Mat<T>& qkv = c_attn_.output();                            // (B*T, 3C)
-    const bool dropped = att_dropped_;
-    const Mat<T>& Pd = dropped ? attn_drop_.output() : att_;         // (B*H*T, T)
-    const Index L = T_, C = C_, D = C_ / H_;                         // L: sequence length
-    const T scale = T(1) / std::sqrt(static_cast<T>(D));
-    dqkv_.resize(B_ * L, 3 * C);
-    dP_.resize(L, L);
-    for (Index b = 0; b < B_; ++b)
-      for (Index h = 0; h < H_; ++h) {
-        const Index r0 = b * L, a0 = (b * H_ + h) * L;
-        const CStrided q(qkv.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
-        const CStrided k(qkv.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
-        const CStrided v(qkv.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
-        const CStrided dy(dY.data() + r0 * C + h * D, L, D, Stride(C));
-        Strided dq(dqkv_.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
-        Strided dk(dqkv_.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
-        Strided dv(dqkv_.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
-        const auto p = att_.middleRows(a0, L);
-        dv.setZero();
-        for (Index i0 = 0; i0 < L; i0 += kBlock) {
-          const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
-          const auto pd = Pd.block(a0 + i0, 0, n, i1);
-          detail::gemm(ws_, dv.topRows(i1), pd.transpose(), dy.middleRows(i0, n), T(1), true);
-          // dPd rows [i0, i1), keys [0, i1); entries above the diagonal are cleared below.
-          detail::gemm(ws_, dP_.block(i0, 0, n, i1), dy.middleRows(i0, n),
-                       v.topRows(i1).transpose(), T(1), false);
-        }
-        for (Index i = 0; i < L; ++i) {
-          auto dpi = dP_.row(i).head(i + 1);
-          if (dropped) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
-          const auto pi = p.row(i).head(i + 1);
-          const T dot = pi.dot(dpi);
-          dpi.array() = scale * pi.array() * (dpi.array() - dot);
-          dP_.row(i).tail(L - i - 1).setZero();
-        }
-        dk.setZero();
-        for (Index i0 = 0; i0 < L; i0 += kBlock) {
-          const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
-          const auto ds = dP_.block(i0, 0, n, i1);
-          detail::gemm(ws_, dq.middleRows(i0, n), ds, k.topRows(i1), T(1), false);
-          detail::gemm(ws_, dk.topRows(i1), ds.transpose(), q.middleRows(i0, n), T(1), true);
-        }
-      }
+    dqkv_.resize(B_ * T_, 3 * C_);
+    [[maybe_unused]] const int threads = prepare_scratch();
+    const Index items = B_ * H_;
+    SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
+    for (Index bh = 0; bh < items; ++bh) backward_item(bh, dY, scratch_[detail::thread_index()]);
     return c_attn_.backward(dqkv_);
   }
 
@@ -163,6 +127,124 @@ class CausalSelfAttention {
   using Strided = Eigen::Map<Mat<T>, 0, Stride>;
   using CStrided = Eigen::Map<const Mat<T>, 0, Stride>;
 
+  /// Per-thread buffers of the (sequence, head) loops.
+  struct Scratch {
+    detail::GemmWorkspace<T> ws;  // GEMM packing buffers
+    Mat<T> dP;                    // (T, T) dPd, then dS
+    RowVec<T> pad, keep;          // (1, T) key mask: additive (0 / -inf), factor (1 / 0)
+  };
+
+  // Sizes one Scratch per loop thread (allocates only when the thread count grows).
+  int prepare_scratch() {
+    const int threads = detail::loop_threads();
+    if (scratch_.size() < static_cast<std::size_t>(threads))
+      scratch_.resize(static_cast<std::size_t>(threads));
+    return threads;
+  }
+
+  // Views of one (sequence b, head h) item: rows [b*T, (b+1)*T), columns of head h.
+  CStrided head_of(const Mat<T>& m, Index b, Index h, Index part) const {
+    const Index C = C_, D = C_ / H_, W = m.cols();
+    return CStrided(m.data() + b * T_ * W + part * C + h * D, T_, D, Stride(W));
+  }
+  Strided head_of(Mat<T>& m, Index b, Index h, Index part) {
+    const Index C = C_, D = C_ / H_, W = m.cols();
+    return Strided(m.data() + b * T_ * W + part * C + h * D, T_, D, Stride(W));
+  }
+
+  // Scores and softmax of item bh = b*H + h into att_ rows [bh*T, (bh+1)*T).
+  void scores_item(Index bh, const Mat<T>& qkv, const TokenMat* mask, Scratch& sc) {
+    const Index b = bh / H_, h = bh % H_, L = T_;
+    const T scale = T(1) / std::sqrt(static_cast<T>(C_ / H_));
+    const CStrided q = head_of(qkv, b, h, 0), k = head_of(qkv, b, h, 1);
+    // first_real: the first unpadded key. Queries i >= first_real see a real key, so padded
+    // keys get probability exactly 0 (what -10000 gives after exp underflow); queries
+    // i < first_real see only padded keys, where HF's uniform -10000 shift cancels.
+    Index first_real = 0;
+    if (mask) {
+      sc.pad.resize(L);
+      sc.keep.resize(L);
+      while (first_real < L && (*mask)(b, first_real) == 0) ++first_real;
+      for (Index j = 0; j < L; ++j) {
+        const bool padded = (*mask)(b, j) == 0;
+        sc.pad(j) = padded ? -std::numeric_limits<T>::infinity() : T(0);
+        sc.keep(j) = padded ? T(0) : T(1);
+      }
+    }
+    auto S = att_.middleRows(bh * L, L);  // (T, T)
+    // Causal blocking: query rows [i0, i1) only need keys [0, i1).
+    for (Index i0 = 0; i0 < L; i0 += kBlock) {
+      const Index i1 = std::min(L, i0 + kBlock);
+      detail::gemm(sc.ws, S.block(i0, 0, i1 - i0, i1), q.middleRows(i0, i1 - i0),
+                   k.topRows(i1).transpose(), T(1), false);
+    }
+    for (Index i = 0; i < L; ++i) {
+      auto s = S.row(i).head(i + 1).array();
+      if (mask && i >= first_real) {
+        s = s * scale + sc.pad.head(i + 1).array();
+        const T mx = s.maxCoeff();
+        // Vectorised exp maps -inf to a tiny positive number; keep makes it exactly 0.
+        s = (s - mx).exp() * sc.keep.head(i + 1).array();
+      } else {
+        s *= scale;
+        const T mx = s.maxCoeff();
+        s = (s - mx).exp();
+      }
+      s /= s.sum();
+      S.row(i).tail(L - i - 1).setZero();
+    }
+  }
+
+  // Y_h = Pd V_h for item bh.
+  void values_item(Index bh, const Mat<T>& qkv, const Mat<T>& Pd, Scratch& sc) {
+    const Index b = bh / H_, h = bh % H_, L = T_;
+    const CStrided v = head_of(qkv, b, h, 2);
+    Strided y = head_of(Y_, b, h, 0);
+    for (Index i0 = 0; i0 < L; i0 += kBlock) {
+      const Index i1 = std::min(L, i0 + kBlock);
+      detail::gemm(sc.ws, y.middleRows(i0, i1 - i0), Pd.block(bh * L + i0, 0, i1 - i0, i1),
+                   v.topRows(i1), T(1), false);
+    }
+  }
+
+  // Backward of item bh into the q, k, v columns of dqkv_.
+  void backward_item(Index bh, const Mat<T>& dY, Scratch& sc) {
+    const Index b = bh / H_, h = bh % H_, L = T_, a0 = bh * L;
+    const T scale = T(1) / std::sqrt(static_cast<T>(C_ / H_));
+    const Mat<T>& qkv = c_attn_.output();                           // (B*T, 3C)
+    const Mat<T>& Pd = att_dropped_ ? attn_drop_.output() : att_;  // (B*H*T, T)
+    const CStrided q = head_of(qkv, b, h, 0), k = head_of(qkv, b, h, 1),
+                   v = head_of(qkv, b, h, 2), dy = head_of(dY, b, h, 0);
+    Strided dq = head_of(dqkv_, b, h, 0), dk = head_of(dqkv_, b, h, 1),
+            dv = head_of(dqkv_, b, h, 2);
+    const auto p = att_.middleRows(a0, L);
+    sc.dP.resize(L, L);
+    dv.setZero();
+    for (Index i0 = 0; i0 < L; i0 += kBlock) {
+      const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
+      detail::gemm(sc.ws, dv.topRows(i1), Pd.block(a0 + i0, 0, n, i1).transpose(),
+                   dy.middleRows(i0, n), T(1), true);
+      // dPd rows [i0, i1), keys [0, i1); entries above the diagonal are cleared below.
+      detail::gemm(sc.ws, sc.dP.block(i0, 0, n, i1), dy.middleRows(i0, n),
+                   v.topRows(i1).transpose(), T(1), false);
+    }
+    for (Index i = 0; i < L; ++i) {
+      auto dpi = sc.dP.row(i).head(i + 1);
+      if (att_dropped_) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
+      const auto pi = p.row(i).head(i + 1);
+      const T dot = pi.dot(dpi);
+      dpi.array() = scale * pi.array() * (dpi.array() - dot);
+      sc.dP.row(i).tail(L - i - 1).setZero();
+    }
+    dk.setZero();
+    for (Index i0 = 0; i0 < L; i0 += kBlock) {
+      const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
+      const auto ds = sc.dP.block(i0, 0, n, i1);
+      detail::gemm(sc.ws, dq.middleRows(i0, n), ds, k.topRows(i1), T(1), false);
+      detail::gemm(sc.ws, dk.topRows(i1), ds.transpose(), q.middleRows(i0, n), T(1), true);
+    }
+  }
+
   const Mat<T>& forward_impl(Eigen::Ref<const Mat<T>> x, Index B, Index L, const TokenMat* mask) {
     constexpr const char* kWhere = "CausalSelfAttention::forward";
     require(B >= 1, kWhere, "B", B, ">= 1");
@@ -176,66 +258,17 @@ class CausalSelfAttention {
     }
     B_ = B;
     T_ = L;
-    const Index C = C_, D = C_ / H_;
-    const T scale = T(1) / std::sqrt(static_cast<T>(D));
     const Mat<T>& qkv = c_attn_.forward(x);  // (B*T, 3C)
     att_.resize(B * H_ * L, L);
-    pad_.resize(L);
-    keep_.resize(L);
-    for (Index b = 0; b < B; ++b) {
-      // first_real: the first unpadded key. Queries i >= first_real see a real key, so padded
-      // keys get probability exactly 0 (what -10000 gives after exp underflow); queries
-      // i < first_real see only padded keys, where HF's uniform -10000 shift cancels.
-      Index first_real = 0;
-      if (mask)
-        while (first_real < L && (*mask)(b, first_real) == 0) ++first_real;
-      for (Index j = 0; j < L; ++j) {
-        const bool padded = mask && (*mask)(b, j) == 0;
-        pad_(j) = padded ? -std::numeric_limits<T>::infinity() : T(0);
-        keep_(j) = padded ? T(0) : T(1);
-      }
-      for (Index h = 0; h < H_; ++h) {
-        const Index r0 = b * L, a0 = (b * H_ + h) * L;
-        const CStrided q(qkv.data() + r0 * 3 * C + h * D, L, D, Stride(3 * C));
-        const CStrided k(qkv.data() + r0 * 3 * C + C + h * D, L, D, Stride(3 * C));
-        auto S = att_.middleRows(a0, L);  // (T, T)
-        // Causal blocking: query rows [r0, r1) only need keys [0, r1).
-        for (Index r0 = 0; r0 < L; r0 += kBlock) {
-          const Index r1 = std::min(L, r0 + kBlock);
-          detail::gemm(ws_, S.block(r0, 0, r1 - r0, r1), q.middleRows(r0, r1 - r0),
-                       k.topRows(r1).transpose(), T(1), false);
-        }
-        for (Index i = 0; i < L; ++i) {
-          auto s = S.row(i).head(i + 1).array();
-          if (mask && i >= first_real) {
-            s = s * scale + pad_.head(i + 1).array();
-            const T mx = s.maxCoeff();
-            // Vectorised exp maps -inf to a tiny positive number; keep_ makes it exactly 0.
-            s = (s - mx).exp() * keep_.head(i + 1).array();
-          } else {
-            s *= scale;
-            const T mx = s.maxCoeff();
-            s = (s - mx).exp();
-          }
-          s /= s.sum();
-          S.row(i).tail(L - i - 1).setZero();
-        }
-      }
-    }
+    Y_.resize(B * L, C_);
+    [[maybe_unused]] const int threads = prepare_scratch();
+    const Index items = B * H_;
+    SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
+    for (Index bh = 0; bh < items; ++bh) scores_item(bh, qkv, mask, scratch_[detail::thread_index()]);
     att_dropped_ = attn_drop_.active();
     const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward(att_) : att_;  // (B*H*T, T)
-    Y_.resize(B * L, C);
-    for (Index b = 0; b < B; ++b)
-      for (Index h = 0; h < H_; ++h) {
-        const Index r0 = b * L, a0 = (b * H_ + h) * L;
-        const CStrided v(qkv.data() + r0 * 3 * C + 2 * C + h * D, L, D, Stride(3 * C));
-        Strided y(Y_.data() + r0 * C + h * D, L, D, Stride(C));
-        for (Index i0 = 0; i0 < L; i0 += kBlock) {
-          const Index i1 = std::min(L, i0 + kBlock);
-          detail::gemm(ws_, y.middleRows(i0, i1 - i0), Pd.block(a0 + i0, 0, i1 - i0, i1),
-                       v.topRows(i1), T(1), false);
-        }
-      }
+    SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
+    for (Index bh = 0; bh < items; ++bh) values_item(bh, qkv, Pd, scratch_[detail::thread_index()]);
     return resid_drop_.forward(c_proj_.forward(Y_));
   }
 
@@ -246,9 +279,7 @@ class CausalSelfAttention {
   Mat<T> att_;   // (B*H*T, T) softmax probabilities (0 above the diagonal)
   Mat<T> Y_;     // (B*T, C) attention output before c_proj
   Mat<T> dqkv_;  // (B*T, 3C)
-  Mat<T> dP_;    // (T, T) scratch: dPd, then dS
-  detail::GemmWorkspace<T> ws_;  // GEMM packing buffers, reused
-  RowVec<T> pad_, keep_;  // (1, T) key mask of one sequence: additive (0/-inf), factor (1/0)
+  std::vector<Scratch> scratch_;  // one per loop thread
 };
 
 }  // namespace synthrl
