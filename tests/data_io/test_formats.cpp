@@ -231,6 +231,23 @@ TEST_CASE("Minari: malformed episode groups raise DataError", "[data][minari]") 
   CHECK_THROWS_WITH(read_minari(p), Catch::Contains("observations rows (got 3, expected 4"));
   {
     auto f = h5::File::create(p);
+    const auto g = f.root().create_group("episode_0");
+    g.write("observations", Mat<float>(Mat<float>::Zero(4, 2)));
+    g.write("actions", Mat<float>(Mat<float>::Zero(3, 1)));
+    g.write("rewards", std::vector<float>{1, 2, 3});
+    g.write_bool("terminations", std::vector<std::uint8_t>{0, 0, 1});
+    g.write_bool("truncations", std::vector<std::uint8_t>{0, 0, 0});
+    g.write_attr("total_steps", std::int64_t{5});
+    f.commit();
+  }
+  const Dataset one = read_minari(p);
+  CHECK(one.size() == 3);
+  bool noted = false;
+  for (const auto& q : one.problems())
+    noted = noted || q.find("total_steps = 5") != std::string::npos;
+  CHECK(noted);
+  {
+    auto f = h5::File::create(p);
     f.root().create_group("episode_0").write("observations", Mat<float>(Mat<float>::Zero(2, 2)));
     f.root().create_group("episode_2");
     f.commit();

@@ -195,6 +195,13 @@ inline Dataset read_minari(const std::string& path) {
         fail<DataError>("read_minari", name + "/" + key + " length", got,
                         std::to_string(T) + " (actions rows)");
     if (T == 0) fail<DataError>("read_minari", name + " steps", 0, ">= 1");
+    if (g.has_attr("total_steps") && g.attribute("total_steps").type().supported() &&
+        g.attribute("total_steps").shape().empty()) {
+      const auto steps = g.read_attr<std::int64_t>("total_steps");
+      if (steps != T && notes.size() < 16)
+        notes.push_back(name + ": attribute total_steps = " + std::to_string(steps) + " but " +
+                        std::to_string(T) + " steps stored");
+    }
     if (g.exists("infos") && g.kind("infos") == h5::Kind::Group) {
       const auto ig = g.group("infos");
       for (const auto& m : ig.visit()) {
