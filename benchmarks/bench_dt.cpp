@@ -1,0 +1,172 @@
+// Decision Transformer and GPT pre-training updates at the paper's sizes (float):
+//   BM_DtUpdate_Step/B/K/C/threads      one DtTrainer step (sample, forward, masked MSE,
+//                                       backward, clip, AdamW) with 3 layers, 1 head, state 17,
+//                                       action 6; the paper: B=64, K=20 (60 tokens), C=128.
+//                                       Counter updates_per_s (target >= 10; PyTorch: 3.1).
+//   BM_GptPretrain_Step/B/T/C/threads   one next-token update of the 3-layer GPT LM (V = 100,
+//                                       tied head, transformers.AdamW); the paper: 64 x 1024.
+//                                       Counters seconds_per_update, GFLOPs, frac_peak_fma.
+//   BM_DtFmaPeak                        register-blocked AVX-512/AVX2 FMA loop: one core's peak.
+// FLOPs are the dense products only: 2 N P_mm (forward) x 3 (forward + backward) for the
+// block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
+// Threads take effect only when built with OpenMP (synthrl::openmp).
+#include <benchmark/benchmark.h>
+#include <immintrin.h>
+
+#include <chrono>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "synthrl/algo/dt/model.hpp"
+#include "synthrl/algo/dt/trainer.hpp"
+#include "synthrl/algo/pretrain/next_token.hpp"
+#include "synthrl/nn/gpt_lm.hpp"
+
+using namespace synthrl;
+
+namespace {
+
+constexpr int kAcc = 12;
+__attribute__((target("avx512f"), noinline)) double fma512(long iters) {
+  __m512 acc[kAcc];
+  for (int i = 0; i < kAcc; ++i) acc[i] = _mm512_set1_ps(1.0f + 0.001f * static_cast<float>(i));
+  const __m512 a = _mm512_set1_ps(0.999999f), b = _mm512_set1_ps(1e-7f);
+  for (long it = 0; it < iters; ++it)
+    for (int i = 0; i < kAcc; ++i) acc[i] = _mm512_fmadd_ps(acc[i], a, b);
+  __m512 s = acc[0];
+  for (int i = 1; i < kAcc; ++i) s = _mm512_add_ps(s, acc[i]);
+  benchmark::DoNotOptimize(s);
+  return 2.0 * 16 * kAcc * static_cast<double>(iters);
+}
+__attribute__((target("avx2,fma"), noinline)) double fma256(long iters) {
+  __m256 acc[kAcc];
+  for (int i = 0; i < kAcc; ++i) acc[i] = _mm256_set1_ps(1.0f + 0.001f * static_cast<float>(i));
+  const __m256 a = _mm256_set1_ps(0.999999f), b = _mm256_set1_ps(1e-7f);
+  for (long it = 0; it < iters; ++it)
+    for (int i = 0; i < kAcc; ++i) acc[i] = _mm256_fmadd_ps(acc[i], a, b);
+  __m256 s = acc[0];
+  for (int i = 1; i < kAcc; ++i) s = _mm256_add_ps(s, acc[i]);
+  benchmark::DoNotOptimize(s);
+  return 2.0 * 8 * kAcc * static_cast<double>(iters);
+}
+double fma_flops(long iters) {
+  return __builtin_cpu_supports("avx512f") ? fma512(iters) : fma256(iters);
+}
+double peak_gflops() {
+  static double peak = 0;
+  if (peak > 0) return peak;
+  for (int r = 0; r < 5; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double f = fma_flops(2'000'000);
+    peak = std::max(peak, f / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e-9);
+  }
+  return peak;
+}
+
+void set_threads(benchmark::State& state, int threads) {
+#ifdef _OPENMP
+  (void)state;
+  Eigen::setNbThreads(threads);
+#else
+  if (threads > 1) state.SkipWithError("built without OpenMP: link synthrl::openmp");
+#endif
+}
+
+// Matrix-product FLOPs of one forward of a GPT stack over N tokens in B sequences of T.
+double stack_forward_flops(double N, double B, double T, double C, double layers, double inner) {
+  const double dense = 2.0 * N * (3 * C * C + C * C + 2 * C * inner);
+  const double attn = 2.0 * 2.0 * B * T * T * C;
+  return layers * (dense + attn);
+}
+
+DtTrajectories<float> random_data(Index S, Index A, Index episodes, Index len) {
+  Rng rng(9);
+  const Index N = episodes * len;
+  Mat<float> obs(N, S), act(N, A);
+  rng.fill_normal(obs, 0.0, 1.0);
+  rng.fill_uniform(act, -1.0, 1.0);
+  std::vector<float> rew(static_cast<std::size_t>(N));
+  for (auto& r : rew) r = static_cast<float>(rng.uniform());
+  std::vector<std::uint8_t> term(static_cast<std::size_t>(N), 0), tout(static_cast<std::size_t>(N), 0);
+  for (Index e = 0; e < episodes; ++e) tout[static_cast<std::size_t>((e + 1) * len - 1)] = 1;
+  return DtTrajectories<float>(obs, act, rew, term, tout, 1000.0);
+}
+
+void BM_DtUpdate_Step(benchmark::State& state) {
+  const Index B = state.range(0), K = state.range(1), C = state.range(2);
+  set_threads(state, static_cast<int>(state.range(3)));
+  const DtTrajectories<float> data = random_data(17, 6, 100, 1000);
+  DtModelConfig mc;
+  mc.state_dim = 17;
+  mc.act_dim = 6;
+  mc.max_timestep = 1024;
+  mc.gpt.n_embd = C;
+  mc.gpt.n_inner = 4 * C;
+  Rng rng(1);
+  PretrainedDt<float> model(mc, rng);
+  DtTrainConfig tc;
+  tc.batch = B;
+  tc.context = K;
+  AdamW<float> opt = make_dt_optimizer(model, tc);
+  DtTrainer<PretrainedDt<float>> trainer(model, opt, tc);
+  trainer.step(data);  // warm-up: sizes every buffer
+  for (auto _ : state) benchmark::DoNotOptimize(trainer.step(data));
+  const double N = static_cast<double>(B * 3 * K);
+  const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), 3.0 * static_cast<double>(K),
+                                                  static_cast<double>(C), 3, 4.0 * static_cast<double>(C)));
+  state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                                       benchmark::Counter::kIsRate);
+  state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9 * static_cast<double>(state.iterations()),
+                                                benchmark::Counter::kIsRate);
+  state.SetItemsProcessed(state.iterations() * B * K);
+}
+BENCHMARK(BM_DtUpdate_Step)
+    ->Args({64, 20, 128, 1})
+    ->Args({64, 20, 128, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_GptPretrain_Step(benchmark::State& state) {
+  const Index B = state.range(0), T = state.range(1), C = state.range(2);
+  set_threads(state, static_cast<int>(state.range(3)));
+  GptLmConfig lc;
+  lc.vocab = 100;
+  lc.positions = T;
+  lc.gpt.n_embd = C;
+  Rng rng(2);
+  GptLm<float> lm(lc, rng);
+  NextTokenConfig nc;
+  AdamW<float> opt = make_pretrain_optimizer(lm, nc);
+  NextTokenTrainer<float> trainer(lm, opt, nc, paper_schedule(20000));
+  TokenMat tok(B, T);
+  for (Index i = 0; i < tok.size(); ++i) tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
+  trainer.step(tok);
+  for (auto _ : state) benchmark::DoNotOptimize(trainer.step(tok));
+  const double N = static_cast<double>(B * T);
+  const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), static_cast<double>(T),
+                                                  static_cast<double>(C), 3, 4.0 * static_cast<double>(C)) +
+                              2.0 * N * static_cast<double>(C) * 100.0);
+  const double it = static_cast<double>(state.iterations());
+  state.counters["seconds_per_update"] = benchmark::Counter(it, benchmark::Counter::kIsRate |
+                                                                    benchmark::Counter::kInvert);
+  const double gf = flops * 1e-9;
+  state.counters["GFLOPs"] = benchmark::Counter(gf * it, benchmark::Counter::kIsRate);
+  state.counters["peak_GFLOPs_per_core"] = peak_gflops();
+  state.SetItemsProcessed(state.iterations() * B * T);
+}
+BENCHMARK(BM_GptPretrain_Step)
+    ->Args({8, 1024, 128, 1})
+    ->Args({64, 1024, 128, 2})
+    ->Iterations(2)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+void BM_DtFmaPeak(benchmark::State& state) {
+  double f = 0;
+  for (auto _ : state) f += fma_flops(1'000'000);
+  state.counters["GFLOPs"] = benchmark::Counter(f * 1e-9, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DtFmaPeak);
+
+}  // namespace
