@@ -17,7 +17,7 @@ struct CollectArgs {
   std::string env, kind, out, save_policy;
   Index transitions = 1000000;
   std::uint64_t seed = 0;
-  double action_noise = 0.1, target = std::nan(""), max_seconds = 600;
+  double action_noise = 0.05, target = std::nan(""), max_seconds = 600;
   Index max_iterations = 2000, threads = 2, directions = 32, top = 4;
   double step = 0.02, noise = 0.03;
   bool legacy_mass = false;

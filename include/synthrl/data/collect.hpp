@@ -16,7 +16,8 @@
 /// to expert), medium-replay sweeps ε from 1 down to that value.
 ///
 /// Behaviour actions get N(0, action_noise²) added (then clipped), as D4RL's stochastic SAC
-/// policies act. Episodes end at `terminals` (the env terminated) or `timeouts` (step 1000);
+/// policies act. The default σ = 0.05 costs about 1% of an ARS HalfCheetah policy's return
+/// (σ = 0.1 costs about 24%). Episodes end at `terminals` (the env terminated) or `timeouts` (step 1000);
 /// the last episode of a file is cut at N rows and may end with neither flag, as in D4RL.
 /// Steps also store `infos/qpos`, `infos/qvel` (float32) and `metadata/*`.
 
@@ -74,7 +75,7 @@ struct CollectConfig {
   DatasetKind kind = DatasetKind::Random;
   Index transitions = 1000000;   ///< rows of the file (medium-replay: at most this many)
   std::uint64_t seed = 0;
-  double action_noise = 0.1;     ///< σ added to medium/expert actions
+  double action_noise = 0.05;    ///< σ added to medium/expert actions
   double expert_target = std::numeric_limits<double>::quiet_NaN();  ///< NaN = default per task
   double medium_fraction = 1.0 / 3.0;
   ArsConfig ars{};               ///< its seed is replaced by `seed`; reward_shift set per task
