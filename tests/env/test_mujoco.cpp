@@ -130,8 +130,8 @@ TEST_CASE("Locomotion: reward terms follow the gym formulas", "[env][mujoco]") {
     Hopper env;
     Vec<double> qv = Vec<double>::Zero(6);
     qv[3] = 25.0;  // above the ±10 observation clip
-    env.set_state(as_span(env.qpos()), as_span(qv));
-    const Vec<double> o = env.set_state(as_span(make<Hopper>(false).qpos()), as_span(qv));
+    const Vec<double> q0 = env.qpos();  // qpos0 of a fresh env
+    const Vec<double> o = env.set_state(as_span(q0), as_span(qv));
     CHECK(o[5 + 3] == 10.0);
     const double x0 = env.qpos()[0];
     const Vec<double> a = act.head(3);
