@@ -85,7 +85,10 @@ class CausalSelfAttention {
   const Mat<T>& backward(Eigen::Ref<const Mat<T>> dout) {
     require_forwarded("CausalSelfAttention::backward", att_);
     check_shape("CausalSelfAttention::backward", "dout", dout, B_ * T_, C_);
-    const Mat<T>& dY = c_proj_.backward(resid_drop_.backward(dout));  // (B*T, C)
+    // Dropout layers that were inactive in forward are skipped (no copies).
+    const Eigen::Ref<const Mat<T>> dproj =
+        resid_dropped_ ? Eigen::Ref<const Mat<T>>(resid_drop_.backward(dout)) : dout;
+    const Mat<T>& dY = c_proj_.backward(dproj);  // (B*T, C)
     dqkv_.resize(B_ * T_, 3 * C_);
     [[maybe_unused]] const int threads = prepare_scratch();
     const Index items = B_ * H_;
@@ -269,11 +272,13 @@ class CausalSelfAttention {
     const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward(att_) : att_;  // (B*H*T, T)
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
     for (Index bh = 0; bh < items; ++bh) values_item(bh, qkv, Pd, scratch_[detail::thread_index()]);
-    return resid_drop_.forward(c_proj_.forward(Y_));
+    resid_dropped_ = resid_drop_.active();
+    const Mat<T>& out = c_proj_.forward(Y_);
+    return resid_dropped_ ? resid_drop_.forward(out) : out;
   }
 
   Index C_ = 0, H_ = 1, B_ = 0, T_ = 0;
-  bool att_dropped_ = false;
+  bool att_dropped_ = false, resid_dropped_ = false;  // dropout applied in the last forward
   Linear<T> c_attn_, c_proj_;
   Dropout<T> attn_drop_, resid_drop_;
   Mat<T> att_;   // (B*H*T, T) softmax probabilities (0 above the diagonal)

@@ -67,12 +67,12 @@ class GptBlock {
   const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
     require_forwarded("GptBlock::backward", y_);
     check_same_shape("GptBlock::backward", "dy", dy, y_);
-    const Mat<T>& dg = c_proj_.backward(drop_.backward(dy));
+    const Eigen::Ref<const Mat<T>> dm =
+        dropped_ ? Eigen::Ref<const Mat<T>>(drop_.backward(dy)) : dy;
+    const Mat<T>& dg = c_proj_.backward(dm);
     const Mat<T>& df = act_ == Activation::kGelu ? gelu_.backward(dg) : relu_.backward(dg);
-    dh_ = dy;
-    dh_ += ln_2_.backward(c_fc_.backward(df));
-    dx_ = dh_;
-    dx_ += ln_1_.backward(attn_.backward(dh_));
+    dh_ = dy + ln_2_.backward(c_fc_.backward(df));
+    dx_ = dh_ + ln_1_.backward(attn_.backward(dh_));
     return dx_;
   }
 
@@ -113,12 +113,12 @@ class GptBlock {
     check_cols("GptBlock::forward", "x", x, ln_1_.weight().cols());
     const Mat<T>& a = mask ? attn_.forward(ln_1_.forward(x), B, L, *mask)
                            : attn_.forward(ln_1_.forward(x), B, L);
-    h_ = x;
-    h_ += a;
+    h_ = x + a;
     const Mat<T>& f = c_fc_.forward(ln_2_.forward(h_));
     const Mat<T>& g = act_ == Activation::kGelu ? gelu_.forward(f) : relu_.forward(f);
-    y_ = h_;
-    y_ += drop_.forward(c_proj_.forward(g));
+    const Mat<T>& m = c_proj_.forward(g);
+    dropped_ = drop_.active();
+    y_ = h_ + (dropped_ ? drop_.forward(m) : m);
     return y_;
   }
 
@@ -130,6 +130,7 @@ class GptBlock {
   ReLU<T> relu_;
   Gelu<T> gelu_;
   Dropout<T> drop_;
+  bool dropped_ = false;  // dropout applied in the last forward
   Mat<T> h_, y_;    // (B*T, C)
   Mat<T> dh_, dx_;  // (B*T, C)
 };
