@@ -410,3 +410,36 @@ TEST_CASE("HDF5 files: tokens and transitions round trip with their attributes",
   std::filesystem::remove_all(dir);
 }
 #endif
+
+TEST_CASE("SyntheticMdp: next() streams trajectories in order, seek() resumes, threads do not matter", "[synthetic][mdp]") {
+  MdpConfig c;
+  c.states = 20;
+  c.actions = 5;
+  c.trajectories = 6;
+  c.length = 7;
+  c.start = MdpStart::random;
+  SyntheticMdp<ExactSampling> one(c);
+  c.threads = 2;
+  SyntheticMdp<ExactSampling> two(c);
+  const std::size_t N = 42;
+  std::vector<std::int32_t> s(N), a(N), s2(N), t(N), b(N), t2(N);
+  one.generate(0, 6, s, a, s2);
+  two.generate(0, 6, t, b, t2);
+  CHECK(s == t);
+  CHECK(a == b);
+  CHECK(s2 == t2);
+  std::vector<std::int32_t> x(10), y(10), z(10);
+  one.next(std::span(x).first(4), std::span(y).first(4), std::span(z).first(4));
+  one.next(std::span(x).subspan(4), std::span(y).subspan(4), std::span(z).subspan(4));
+  for (std::size_t i = 0; i < 10; ++i) {
+    CHECK(x[i] == s[i]);
+    CHECK(y[i] == a[i]);
+    CHECK(z[i] == s2[i]);
+  }
+  one.seek(40);
+  one.next(std::span(x).first(3), std::span(y).first(3), std::span(z).first(3));
+  CHECK(x[0] == s[40]);
+  CHECK(x[1] == s[41]);
+  CHECK(x[2] == s[0]);  // wraps around after the last trajectory
+  CHECK_THROWS_AS(one.generate(5, 2, s, a, s2), InvalidArgument);
+}
