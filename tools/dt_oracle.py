@@ -20,7 +20,9 @@ File format (plain text): for every tensor one header line "<name> <rows> <cols>
 line with rows*cols values in row-major order (%.17g). Integer tensors (tokens, timesteps, masks) are
 written as exact floating values. Linear weights are stored as (out, in), like torch.nn.Linear.
 
-Run with Debian's /usr/bin/python3 (numpy + torch):  /usr/bin/python3 tools/dt_oracle.py
+Run with Debian's /usr/bin/python3 (numpy + torch):  /usr/bin/python3 tools/dt_oracle.py [--out DIR]
+(default DIR: tests/data/dt; the ctest `dt.oracle_reproducible`, label python, regenerates into a
+temporary directory and compares with the committed files).
 """
 import math
 import os
@@ -327,6 +329,11 @@ def dt_case(rng, name, tied, gpt_init):
 
 
 def main():
+    global OUT
+    if len(sys.argv) == 3 and sys.argv[1] == "--out":
+        OUT = sys.argv[2]
+    elif len(sys.argv) != 1:
+        sys.exit("usage: dt_oracle.py [--out DIR]")
     os.makedirs(OUT, exist_ok=True)
     rng = np.random.default_rng(20240117)
     gpt_init = gpt_case(rng)

@@ -6,3 +6,11 @@ synthrl_add_test(test_dt_parts SOURCES test_dt_parts.cpp LABELS dt)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_dt_run SOURCES test_dt_run.cpp LIBS synthrl::hdf5 LABELS dt)
 endif()
+
+# The oracle regenerates its golden files bit for bit (needs Debian's python3 with numpy + torch).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME dt.oracle_reproducible
+           COMMAND ${CMAKE_COMMAND} -E env bash -c
+                   "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dt_oracle.py --out ${CMAKE_CURRENT_BINARY_DIR}/oracle && diff -r ${CMAKE_CURRENT_BINARY_DIR}/oracle ${SYNTHRL_TEST_DATA_DIR}/dt")
+  set_tests_properties(dt.oracle_reproducible PROPERTIES LABELS "python;dt")
+endif()
