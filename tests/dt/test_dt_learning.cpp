@@ -9,6 +9,7 @@
 #include "synthrl/algo/pretrain/next_token.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
+#include "synthrl/synthetic/token_tasks.hpp"
 
 using namespace synthrl;
 
@@ -68,4 +69,33 @@ TEST_CASE("NextTokenTrainer: a small GPT learns a V=10, tau=0.1 chain to within 
   CHECK(first > 1.5 * H);
   CHECK(ce < 1.05 * H);
   CHECK(ce > 0.9 * H);  // cannot beat the entropy rate by more than sampling noise
+}
+
+TEST_CASE("NextTokenTrainer: a streamed Mapping task trains on its targets and learns the map", "[dt][learning]") {
+  MarkovChainConfig mc;
+  mc.states = 10;
+  mc.length = 16;
+  mc.batch = 16;
+  mc.streams = 8;
+  MappingTask<MarkovChain<>> task(MarkovChain<>(mc), 16, 3);
+  StreamBatches<MappingTask<MarkovChain<>>> src(task, 8, mc.length);
+  REQUIRE(src.has_targets());
+  GptLmConfig lc;
+  lc.vocab = 16;  // targets live in the larger target vocabulary
+  lc.positions = mc.length;
+  lc.gpt.n_embd = 32;
+  lc.gpt.n_layer = 1;
+  lc.gpt.attn_pdrop = lc.gpt.resid_pdrop = lc.embd_pdrop = 0.0;
+  Rng rng(8);
+  GptLm<float> lm(lc, rng);
+  NextTokenConfig nc;
+  nc.lr = 3e-3;
+  AdamW<float> opt = make_pretrain_optimizer(lm, nc);
+  NextTokenTrainer<float> trainer(lm, opt, nc, LrSchedule::constant());
+  const double first = trainer.step(src);
+  for (int k = 0; k < 150; ++k) trainer.step(src);
+  const double ce = trainer.evaluate(src, 2);
+  INFO("first " << first << " after " << ce);
+  CHECK(first > 2.0);  // about log 16 at initialisation
+  CHECK(ce < 0.05);    // the map is deterministic: cross-entropy goes to 0
 }

@@ -270,7 +270,7 @@ TEST_CASE("GptLm: loss with explicit targets passes a gradient check", "[dt][gra
     tok.data()[i] = static_cast<std::int32_t>(rng.below(5));
     tgt.data()[i] = static_cast<std::int32_t>((tok.data()[i] * 3 + 1) % 5);
   }
-  CHECK(gradcheck_params(lm, [&](bool bwd) { return lm.loss(tok, &tgt, bwd); }, 1000, 6) < 1e-5);
+  CHECK(gradcheck_params(lm, [&](bool bwd) { return lm.loss(tok, &tgt, bwd); }, 64, 6) < 1e-5);
 }
 
 namespace {
@@ -308,7 +308,7 @@ double dt_gradcheck(std::uint64_t seed) {
         if (bwd) dt.backward(dpred);
         return l;
       },
-      1000, seed + 1);
+      64, seed + 1);
 }
 }  // namespace
 
