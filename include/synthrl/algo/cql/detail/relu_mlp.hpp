@@ -61,8 +61,7 @@ class ReluMlp {
       Linear<T>& L = layers_[k];
       h_[k].resize(h->rows(), L.out_features());
       h_[k].noalias() = *h * L.weight().transpose();
-      h_[k].rowwise() += L.bias();
-      h_[k] = h_[k].cwiseMax(T(0));
+      h_[k].array() = (h_[k].array().rowwise() + L.bias().array()).cwiseMax(T(0));  // one pass
       h = &h_[k];
     }
     return *h;
@@ -89,8 +88,7 @@ class ReluMlp {
       out.resize(x.rows(), L.out_features());
       if (h == nullptr) out.noalias() = x * L.weight().transpose();
       else out.noalias() = *h * L.weight().transpose();
-      out.rowwise() += L.bias();
-      out = out.cwiseMax(T(0));
+      out.array() = (out.array().rowwise() + L.bias().array()).cwiseMax(T(0));
       h = &out;
     }
     const Linear<T>& L = layers_.back();
@@ -108,46 +106,29 @@ class ReluMlp {
     check_same_shape("ReluMlp::backward", "dy", dy, y_);
     Linear<T>& L = layers_.back();
     const Mat<T>& hL = h_.back();
+    require(grad_rows >= 0 && grad_rows <= hL.rows(), "ReluMlp::backward", "grad_rows",
+            grad_rows, "in [0, N]");
     const Index g = grad_rows;
     L.weight_grad().noalias() += dy.topRows(g).transpose() * hL.topRows(g);
     L.bias_grad() += dy.topRows(g).colwise().sum();
-    dh_.resize(hL.rows(), hL.cols());
+    Mat<T>& dh = dz_.back();  // written in place: backward_hidden starts from it
+    dh.resize(hL.rows(), hL.cols());
     if (L.out_features() == 1) {
       // Rank-1: dh = dy w (one scalar per row).
-      dh_.noalias() = dy.col(0) * L.weight().row(0);
+      dh.noalias() = dy.col(0) * L.weight().row(0);
     } else {
-      dh_.noalias() = dy * L.weight();
+      dh.noalias() = dy * L.weight();
     }
-    backward_features(dh_, grad_rows, dx_row0, dx_col0);
+    backward_hidden(grad_rows, dx_row0, dx_col0);
   }
 
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
   void backward_features(const Eigen::Ref<const Mat<T>>& dh, Index grad_rows, Index dx_row0,
                          Index dx_col0) {
     require_forwarded("ReluMlp::backward_features", x_);
-    const Index N = x_.rows();
-    check_shape("ReluMlp::backward_features", "dh", dh, N, feature_dim());
-    require(grad_rows >= 0 && grad_rows <= N, "ReluMlp::backward", "grad_rows", grad_rows,
-            "in [0, N]");
-    require(dx_row0 >= 0 && dx_row0 <= N, "ReluMlp::backward", "dx_row0", dx_row0, "in [0, N]");
-    require(dx_col0 >= 0 && dx_col0 < in_features(), "ReluMlp::backward", "dx_col0", dx_col0,
-            "in [0, in)");
-    const Index g = grad_rows;
-    for (std::size_t kk = h_.size(); kk-- > 0;) {
-      Mat<T>& dz = dz_[kk];
-      const Mat<T>& hk1 = h_[kk];  // output of layer kk
-      if (kk + 1 == h_.size()) dz = dh;
-      else dz.noalias() = dz_[kk + 1] * layers_[kk + 1].weight();
-      dz.array() *= (hk1.array() > T(0)).template cast<T>();
-      const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
-      Linear<T>& L = layers_[kk];
-      L.weight_grad().noalias() += dz.topRows(g).transpose() * hin.topRows(g);
-      L.bias_grad() += dz.topRows(g).colwise().sum();
-    }
-    const Index nr = N - dx_row0, nc = in_features() - dx_col0;
-    dx_.resize(nr, nc);
-    if (nr > 0)
-      dx_.noalias() = dz_[0].bottomRows(nr) * layers_[0].weight().rightCols(nc);
+    check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
+    dz_.back() = dh;
+    backward_hidden(grad_rows, dx_row0, dx_col0);
   }
 
   const Mat<T>& input_grad() const { return dx_; }
@@ -168,12 +149,36 @@ class ReluMlp {
   }
 
  private:
+  // Back-propagation through the hidden layers from dL/dh_L held in dz_.back().
+  void backward_hidden(Index grad_rows, Index dx_row0, Index dx_col0) {
+    const Index N = x_.rows();
+    require(grad_rows >= 0 && grad_rows <= N, "ReluMlp::backward", "grad_rows", grad_rows,
+            "in [0, N]");
+    require(dx_row0 >= 0 && dx_row0 <= N, "ReluMlp::backward", "dx_row0", dx_row0, "in [0, N]");
+    require(dx_col0 >= 0 && dx_col0 < in_features(), "ReluMlp::backward", "dx_col0", dx_col0,
+            "in [0, in)");
+    const Index g = grad_rows;
+    for (std::size_t kk = h_.size(); kk-- > 0;) {
+      Mat<T>& dz = dz_[kk];
+      const Mat<T>& hk1 = h_[kk];  // output of layer kk
+      if (kk + 1 < h_.size()) dz.noalias() = dz_[kk + 1] * layers_[kk + 1].weight();
+      dz.array() *= (hk1.array() > T(0)).template cast<T>();
+      const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
+      Linear<T>& L = layers_[kk];
+      L.weight_grad().noalias() += dz.topRows(g).transpose() * hin.topRows(g);
+      L.bias_grad() += dz.topRows(g).colwise().sum();
+    }
+    const Index nr = N - dx_row0, nc = in_features() - dx_col0;
+    dx_.resize(nr, nc);
+    if (nr > 0)
+      dx_.noalias() = dz_[0].bottomRows(nr) * layers_[0].weight().rightCols(nc);
+  }
+
   std::vector<Linear<T>> layers_;
   Mat<T> x_;                 // (N, in)
   std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU
   std::vector<Mat<T>> dz_;   // dz_[k]: (N, H_k) gradient before ReLU
   Mat<T> y_;                 // (N, out)
-  Mat<T> dh_;                // (N, H_L)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
 };
 
