@@ -1,5 +1,6 @@
 // `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex]`
 // `synthrl plot RUNS_DIR... --out curves.png|svg [--column normalized_score]`
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -62,11 +63,16 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
     for (const auto& r : find_runs(o->dirs, "progress.csv")) {
       synthrl::RunDir run(r.dir, true);
-      for (const auto& row : run.rows())
+      // Runs without the column (e.g. pre-training runs, which log losses only) are not curves.
+      const auto& rows = run.rows();
+      const bool has = !rows.empty() && std::any_of(rows.front().values.begin(), rows.front().values.end(),
+                                                    [&](const auto& kv) { return kv.first == o->column; });
+      if (!has) continue;
+      for (const auto& row : rows)
         curves[r.dataset][r.variant][row.update].push_back(synthrl::RunDir::value(row, o->column));
     }
     if (curves.empty())
-      synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv under the given directories");
+      synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv with column \"" + o->column + "\" under the given directories");
     const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
     const fs::path data_dir = dir / (out.stem().string() + "_data");
     fs::create_directories(data_dir);

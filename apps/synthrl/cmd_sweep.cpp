@@ -3,7 +3,6 @@
 // or writes a Slurm job-array script with one array task per cell. Finished cells (summary.json)
 // are skipped; interrupted ones resume from their checkpoint.
 #include <fcntl.h>
-#include <spawn.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,63 +13,14 @@
 #include <thread>
 
 #include "command.hpp"
+#include "process.hpp"
 #include "sweep.hpp"
 #include "synthrl/io/progress.hpp"
 #include "synthrl/io/run_dir.hpp"
 
-extern char** environ;
-
 namespace {
 namespace fs = std::filesystem;
 using namespace synthrl::app;
-
-std::string self_exe() {
-  std::error_code ec;
-  const auto p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) synthrl::fail<synthrl::IoError>("synthrl sweep", "cannot find the program's own path");
-  return p.string();
-}
-
-/// Starts `synthrl args...` with stdout and stderr appended to `log`; returns the pid.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  const std::string exe = self_exe();
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(exe.c_str()));
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) synthrl::fail<synthrl::IoError>("synthrl sweep", "cannot start " + exe);
-  return pid;
-}
-
-int wait_exit(pid_t pid) {
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
-void run_step(const std::vector<std::string>& args, const fs::path& log) {
-  {
-    std::ofstream l(log, std::ios::app);
-    l << "$ synthrl";
-    for (const auto& a : args) l << ' ' << a;
-    l << '\n';
-  }
-  const int rc = wait_exit(spawn(args, log));
-  if (rc != 0)
-    synthrl::fail<synthrl::IoError>("synthrl sweep",
-                                    "step `" + args[1] + " " + args[2] + "` exited with " + std::to_string(rc) +
-                                        " (see " + log.string() + ")");
-}
 
 /// Exclusive advisory lock held for the lifetime of the object (shared pre-training).
 class FileLock {

@@ -64,15 +64,24 @@ inline RunInfo describe_run(const std::filesystem::path& dir) {
   return r;
 }
 
-/// Every directory under `roots` (recursively, roots included) that holds `marker`.
+/// Every directory under `roots` (recursively, roots included, `_pretrain` trees skipped) that
+/// holds `marker`.
 inline std::vector<RunInfo> find_runs(const std::vector<std::string>& roots, const char* marker) {
   std::vector<RunInfo> out;
   for (const auto& root : roots) {
     if (!std::filesystem::is_directory(root))
       fail<InvalidArgument>("find_runs", "runs directory", root, "an existing directory");
     std::vector<std::filesystem::path> dirs{root};
-    for (const auto& e : std::filesystem::recursive_directory_iterator(root))
-      if (e.is_directory()) dirs.push_back(e.path());
+    // Shared pre-training runs of a sweep (<out>/_pretrain/) are inputs, not results.
+    for (auto it = std::filesystem::recursive_directory_iterator(root);
+         it != std::filesystem::recursive_directory_iterator(); ++it) {
+      if (!it->is_directory()) continue;
+      if (it->path().filename() == "_pretrain") {
+        it.disable_recursion_pending();
+        continue;
+      }
+      dirs.push_back(it->path());
+    }
     std::sort(dirs.begin(), dirs.end());
     for (const auto& d : dirs)
       if (std::filesystem::exists(d / marker)) out.push_back(describe_run(d));
