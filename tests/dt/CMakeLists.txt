@@ -14,3 +14,9 @@ if(EXISTS /usr/bin/python3)
                    "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dt_oracle.py --out ${CMAKE_CURRENT_BINARY_DIR}/oracle && diff -r ${CMAKE_CURRENT_BINARY_DIR}/oracle ${SYNTHRL_TEST_DATA_DIR}/dt")
   set_tests_properties(dt.oracle_reproducible PROPERTIES LABELS "python;dt")
 endif()
+
+# The program's `pretrain gpt` / `train dt` contract.
+if(SYNTHRL_BUILD_APPS)
+  add_test(NAME dt.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dt.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(dt.cli PROPERTIES LABELS "unit;app;dt")
+endif()
