@@ -24,12 +24,15 @@ struct CollectArgs {
 };
 
 bool has_h5_extension(const std::string& p) {
-  auto ends = [&](const std::string& s) { return p.size() >= s.size() && p.compare(p.size() - s.size(), s.size(), s) == 0; };
+  auto ends = [&](const std::string& s) {
+    return p.size() >= s.size() && p.compare(p.size() - s.size(), s.size(), s) == 0;
+  };
   return ends(".h5") || ends(".hdf5");
 }
 
 void collect(const CollectArgs& a, const app::Context& ctx) {
-  if (!has_h5_extension(a.out)) fail<InvalidArgument>("--out", "file name", a.out, "a .h5 or .hdf5 file");
+  if (!has_h5_extension(a.out))
+    fail<InvalidArgument>("--out", "file name", a.out, "a .h5 or .hdf5 file");
 #ifndef SYNTHRL_HAVE_HDF5
   fail<InvalidArgument>("synthrl collect", "this build has no HDF5 support");
 #else
@@ -48,7 +51,8 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
   cfg.ars.step = a.step;
   cfg.ars.noise = a.noise;
   cfg.ars.validate();
-  if (!ctx.quiet) cfg.log = [](const std::string& s) { std::cerr << "collect: " << s << std::endl; };
+  if (!ctx.quiet)
+    cfg.log = [](const std::string& s) { std::cerr << "collect: " << s << std::endl; };
   const std::string name = resolve_env_name(a.env);
   const EnvOptions opt{a.legacy_mass};
   make_env(name, opt);  // fails early (exit 2) for tasks this build cannot run
@@ -56,44 +60,54 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
   Dataset d = collect_dataset([&] { return make_env(name, opt); }, name, cfg, &rep);
   d.extras()["metadata/synthrl/kind"] = NdArray::string(rep.kind);
   d.extras()["metadata/synthrl/env"] = NdArray::string(name);
-  d.extras()["metadata/synthrl/legacy_mass"] = NdArray::from(std::vector<std::int32_t>{a.legacy_mass ? 1 : 0}, {});
-  d.extras()["metadata/synthrl/seed"] = NdArray::from(std::vector<std::int64_t>{static_cast<std::int64_t>(a.seed)}, {});
+  d.extras()["metadata/synthrl/legacy_mass"] =
+      NdArray::from(std::vector<std::int32_t>{a.legacy_mass ? 1 : 0}, {});
+  d.extras()["metadata/synthrl/seed"] =
+      NdArray::from(std::vector<std::int64_t>{static_cast<std::int64_t>(a.seed)}, {});
   write_d4rl(a.out, d);
-  const LinearPolicy* behaviour = rep.expert_policy ? &*rep.expert_policy
-                                  : rep.medium_policy ? &*rep.medium_policy : nullptr;
+  const LinearPolicy* behaviour = rep.expert_policy   ? &*rep.expert_policy
+                                  : rep.medium_policy ? &*rep.medium_policy
+                                                      : nullptr;
   if (!a.save_policy.empty()) {
     if (!behaviour)
-      fail<InvalidArgument>("--save-policy", "policy", rep.kind + " data of " + name, "an ARS-collected kind on a locomotion task");
+      fail<InvalidArgument>("--save-policy", "policy", rep.kind + " data of " + name,
+                            "an ARS-collected kind on a locomotion task");
     save_linear_policy(a.save_policy, *behaviour, name);
   }
-  const auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto num = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
   const ReferenceScores ref = reference_scores(name);
-  ctx.emit({{"out", a.out},
-            {"env", name},
-            {"kind", rep.kind},
-            {"seed", a.seed},
-            {"legacy_mass", a.legacy_mass},
-            {"transitions", rep.transitions},
-            {"episodes", rep.episodes},
-            {"mean_episode_return", num(rep.mean_episode_return)},
-            {"mean_episode_normalized_score",
-             num(std::isfinite(rep.mean_episode_return) ? normalized_score(rep.mean_episode_return, ref) : NAN)},
-            {"behaviour_return", num(rep.behaviour_return)},
-            {"medium_return", num(rep.medium_return)},
-            {"expert_return", num(rep.expert_return)},
-            {"target", num(rep.target)},
-            {"target_reached", rep.target_reached},
-            {"ars_iterations", rep.ars_iterations},
-            {"ars_env_steps", rep.ars_env_steps},
-            {"ars_seconds", rep.ars_seconds},
-            {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}});
+  ctx.emit(
+      {{"out", a.out},
+       {"env", name},
+       {"kind", rep.kind},
+       {"seed", a.seed},
+       {"legacy_mass", a.legacy_mass},
+       {"transitions", rep.transitions},
+       {"episodes", rep.episodes},
+       {"mean_episode_return", num(rep.mean_episode_return)},
+       {"mean_episode_normalized_score",
+        num(std::isfinite(rep.mean_episode_return) ? normalized_score(rep.mean_episode_return, ref)
+                                                   : NAN)},
+       {"behaviour_return", num(rep.behaviour_return)},
+       {"medium_return", num(rep.medium_return)},
+       {"expert_return", num(rep.expert_return)},
+       {"target", num(rep.target)},
+       {"target_reached", rep.target_reached},
+       {"ars_iterations", rep.ars_iterations},
+       {"ars_env_steps", rep.ars_env_steps},
+       {"ars_seconds", rep.ars_seconds},
+       {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}});
 #endif
 }
 
 void setup(CLI::App& parent, app::Context& ctx) {
   auto a = std::make_shared<CollectArgs>();
-  auto* c = parent.add_subcommand("collect", "Collect a D4RL-layout dataset with our own behaviour policies");
-  c->add_option("--env", a->env, "hopper, halfcheetah, walker2d, ant, pendulum, mountaincar")->required();
+  auto* c = parent.add_subcommand("collect",
+                                  "Collect a D4RL-layout dataset with our own behaviour policies");
+  c->add_option("--env", a->env, "hopper, halfcheetah, walker2d, ant, pendulum, mountaincar")
+      ->required();
   c->add_option("--kind", a->kind, "random | medium | expert | medium-replay | medium-expert")
       ->required()
       ->check(CLI::IsMember({"random", "medium", "expert", "medium-replay", "medium-expert"}));
@@ -106,18 +120,29 @@ void setup(CLI::App& parent, app::Context& ctx) {
   c->add_option("--action-noise", a->action_noise, "Gaussian sigma added to behaviour actions")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
-  c->add_option("--target", a->target, "ARS expert return at which training stops (default per task)");
+  c->add_option("--target", a->target,
+                "ARS expert return at which training stops (default per task)");
   c->add_option("--max-seconds", a->max_seconds, "ARS wall-clock budget (0 = none)")
       ->check(CLI::Range(0.0, 1e7))
       ->capture_default_str();
   c->add_option("--max-iterations", a->max_iterations, "ARS iteration budget")
       ->check(CLI::Range(Index{1}, Index{10000000}))
       ->capture_default_str();
-  c->add_option("--threads", a->threads, "ARS rollout threads")->check(CLI::Range(Index{1}, Index{256}))->capture_default_str();
-  c->add_option("--directions", a->directions, "ARS directions N")->check(CLI::Range(Index{1}, Index{100000}))->capture_default_str();
-  c->add_option("--top", a->top, "ARS top directions b (<= N)")->check(CLI::Range(Index{1}, Index{100000}))->capture_default_str();
-  c->add_option("--step", a->step, "ARS step size alpha")->check(CLI::PositiveNumber)->capture_default_str();
-  c->add_option("--noise", a->noise, "ARS exploration noise nu")->check(CLI::PositiveNumber)->capture_default_str();
+  c->add_option("--threads", a->threads, "ARS rollout threads")
+      ->check(CLI::Range(Index{1}, Index{256}))
+      ->capture_default_str();
+  c->add_option("--directions", a->directions, "ARS directions N")
+      ->check(CLI::Range(Index{1}, Index{100000}))
+      ->capture_default_str();
+  c->add_option("--top", a->top, "ARS top directions b (<= N)")
+      ->check(CLI::Range(Index{1}, Index{100000}))
+      ->capture_default_str();
+  c->add_option("--step", a->step, "ARS step size alpha")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c->add_option("--noise", a->noise, "ARS exploration noise nu")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   c->add_flag("--legacy-mass", a->legacy_mass, "Locomotion: mujoco-py (MuJoCo <= 2.1.0) masses");
   c->add_option("--save-policy", a->save_policy, "Also write the ARS behaviour policy (text file)");
   c->callback([a, &ctx] { collect(*a, ctx); });

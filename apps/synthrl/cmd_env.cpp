@@ -15,9 +15,14 @@ namespace {
 using namespace synthrl;
 
 nlohmann::json info_json(const EnvInfo& e) {
-  return {{"name", e.name},         {"gym_id", e.gym_id},   {"obs_dim", e.obs_dim},
-          {"act_dim", e.act_dim},   {"horizon", e.max_steps}, {"ref_min_score", e.ref_min},
-          {"ref_max_score", e.ref_max}, {"needs_mujoco", e.needs_mujoco},
+  return {{"name", e.name},
+          {"gym_id", e.gym_id},
+          {"obs_dim", e.obs_dim},
+          {"act_dim", e.act_dim},
+          {"horizon", e.max_steps},
+          {"ref_min_score", e.ref_min},
+          {"ref_max_score", e.ref_max},
+          {"needs_mujoco", e.needs_mujoco},
           {"available", !e.needs_mujoco || kHaveMujoco}};
 }
 
@@ -38,7 +43,8 @@ void rollout(const RolloutArgs& a, const app::Context& ctx) {
   std::vector<bool> terminated;
   const ReferenceScores ref{env.info().ref_min, env.info().ref_max};
   for (Index k = 0; k < a.episodes; ++k) {
-    const EpisodeStats s = run_episode(env, policy, episode_seed(a.seed, static_cast<std::uint64_t>(k)));
+    const EpisodeStats s =
+        run_episode(env, policy, episode_seed(a.seed, static_cast<std::uint64_t>(k)));
     returns.push_back(s.ret);
     lengths.push_back(s.length);
     terminated.push_back(s.terminated);
@@ -50,7 +56,8 @@ void rollout(const RolloutArgs& a, const app::Context& ctx) {
   for (double r : returns) mean += r;
   mean /= static_cast<double>(returns.size());
   for (double r : returns) var += (r - mean) * (r - mean);
-  const double sd = returns.size() > 1 ? std::sqrt(var / static_cast<double>(returns.size() - 1)) : 0.0;
+  const double sd =
+      returns.size() > 1 ? std::sqrt(var / static_cast<double>(returns.size() - 1)) : 0.0;
   ctx.emit({{"env", env.info().name},
             {"policy", a.policy},
             {"episodes", a.episodes},
@@ -66,7 +73,8 @@ void rollout(const RolloutArgs& a, const app::Context& ctx) {
 }
 
 void setup(CLI::App& parent, app::Context& ctx) {
-  auto* env = parent.add_subcommand("env", "List environments or roll out a policy (JSON on stdout)");
+  auto* env =
+      parent.add_subcommand("env", "List environments or roll out a policy (JSON on stdout)");
   env->require_subcommand(1);
 
   auto* list = env->add_subcommand("list", "JSON array: name, sizes, horizon, reference scores");
@@ -77,7 +85,8 @@ void setup(CLI::App& parent, app::Context& ctx) {
   });
 
   auto args = std::make_shared<RolloutArgs>();
-  auto* ro = env->add_subcommand("rollout", "Seeded episodes of a policy: returns, lengths, normalised scores");
+  auto* ro = env->add_subcommand(
+      "rollout", "Seeded episodes of a policy: returns, lengths, normalised scores");
   ro->add_option("--env", args->env, "Environment, gym id or D4RL dataset name")->required();
   ro->add_option("--policy", args->policy,
                  "random | scripted (pendulum, mountaincar) | an ARS policy file")
@@ -89,7 +98,8 @@ void setup(CLI::App& parent, app::Context& ctx) {
   ro->add_option("--noise", args->noise, "Gaussian action noise sigma (scripted/ARS policies)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  ro->add_flag("--legacy-mass", args->legacy_mass, "Locomotion: mujoco-py (MuJoCo <= 2.1.0) masses");
+  ro->add_flag("--legacy-mass", args->legacy_mass,
+               "Locomotion: mujoco-py (MuJoCo <= 2.1.0) masses");
   ro->callback([args, &ctx] { rollout(*args, ctx); });
 }
 }  // namespace

@@ -18,13 +18,15 @@ inline AnyPolicy make_policy_arg(const std::string& spec, const AnyEnv& env, dou
     if (resolve_env_name(p.env) != env.info().name)
       fail<InvalidArgument>("--policy", "policy environment", p.env, env.info().name);
     if (p.policy.obs_dim() != env.obs_dim() || p.policy.act_dim() != env.act_dim())
-      fail<InvalidArgument>("--policy", "policy shape", shape_str(p.policy.act_dim(), p.policy.obs_dim()),
+      fail<InvalidArgument>("--policy", "policy shape",
+                            shape_str(p.policy.act_dim(), p.policy.obs_dim()),
                             shape_str(env.act_dim(), env.obs_dim()));
     p.policy.set_action_noise(noise, seed);
     return p.policy;
   }
-  fail<InvalidArgument>("--policy", "policy", spec,
-                        "random, scripted, or an ARS policy file written by `synthrl collect --save-policy`");
+  fail<InvalidArgument>(
+      "--policy", "policy", spec,
+      "random, scripted, or an ARS policy file written by `synthrl collect --save-policy`");
 }
 
 }  // namespace synthrl::app

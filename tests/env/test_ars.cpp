@@ -48,7 +48,8 @@ TEST_CASE("Ars: Hopper return improves within a few iterations", "[ars][mujoco]"
   CHECK(after > before + 100);
 }
 
-TEST_CASE("collect_dataset: ARS medium, medium-replay and medium-expert on Hopper", "[collect][mujoco]") {
+TEST_CASE("collect_dataset: ARS medium, medium-replay and medium-expert on Hopper",
+          "[collect][mujoco]") {
   auto make = [] { return Hopper(); };
   CollectConfig c;
   c.transitions = 3000;

@@ -29,7 +29,8 @@ double step1(Environment auto& env, double a, StepResult* out = nullptr) {
 }  // namespace
 
 TEST_CASE("Pendulum: matches the NumPy Gymnasium trajectories", "[env]") {
-  const auto rows = read_golden_csv(std::string(SYNTHRL_TEST_DATA_DIR) + "/env/pendulum_golden.csv");
+  const auto rows =
+      read_golden_csv(std::string(SYNTHRL_TEST_DATA_DIR) + "/env/pendulum_golden.csv");
   REQUIRE(rows.size() > 200);
   Pendulum env;
   double episode = -1;
@@ -113,7 +114,8 @@ TEST_CASE("Pendulum: seeded resets are reproducible and cover the reset box", "[
 }
 
 TEST_CASE("MountainCar: matches the NumPy Gymnasium trajectories (float32 state)", "[env]") {
-  const auto rows = read_golden_csv(std::string(SYNTHRL_TEST_DATA_DIR) + "/env/mountaincar_golden.csv");
+  const auto rows =
+      read_golden_csv(std::string(SYNTHRL_TEST_DATA_DIR) + "/env/mountaincar_golden.csv");
   REQUIRE(rows.size() > 150);
   MountainCar env;
   double episode = -1;

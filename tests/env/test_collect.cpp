@@ -112,11 +112,16 @@ TEST_CASE("D4rlBuilder: budget cut leaves the last episode without flags", "[col
 
 TEST_CASE("collect_dataset: classic-control recipes and their ordering", "[collect]") {
   CollectReport rr, re, rm, rmr, rme;
-  const Dataset rnd = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Random, 4000), &rr);
-  const Dataset exp = collect_dataset(pendulum_factory(), "Pendulum-v1", config(DatasetKind::Expert, 4000), &re);
-  const Dataset med = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 4000), &rm);
-  const Dataset rep = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::MediumReplay, 4000), &rmr);
-  const Dataset mix = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::MediumExpert, 4000), &rme);
+  const Dataset rnd =
+      collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Random, 4000), &rr);
+  const Dataset exp =
+      collect_dataset(pendulum_factory(), "Pendulum-v1", config(DatasetKind::Expert, 4000), &re);
+  const Dataset med =
+      collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 4000), &rm);
+  const Dataset rep = collect_dataset(pendulum_factory(), "pendulum",
+                                      config(DatasetKind::MediumReplay, 4000), &rmr);
+  const Dataset mix = collect_dataset(pendulum_factory(), "pendulum",
+                                      config(DatasetKind::MediumExpert, 4000), &rme);
   for (const Dataset* d : {&rnd, &exp, &med, &rep, &mix}) {
     CHECK(d->size() == 4000);
     CHECK(d->obs_dim() == 3);
@@ -140,14 +145,18 @@ TEST_CASE("collect_dataset: classic-control recipes and their ordering", "[colle
 }
 
 TEST_CASE("collect_dataset: deterministic for a seed; validates its config", "[collect]") {
-  const Dataset a = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 5));
-  const Dataset b = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 5));
-  const Dataset c = collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 6));
+  const Dataset a =
+      collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 5));
+  const Dataset b =
+      collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 5));
+  const Dataset c =
+      collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Medium, 1000, 6));
   CHECK(a.observations() == b.observations());
   CHECK(a.actions() == b.actions());
   CHECK(a.rewards() == b.rewards());
   CHECK(a.actions() != c.actions());
-  CHECK_THROWS_AS(collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Random, 0)), InvalidArgument);
+  CHECK_THROWS_AS(collect_dataset(pendulum_factory(), "pendulum", config(DatasetKind::Random, 0)),
+                  InvalidArgument);
   CollectConfig bad = config(DatasetKind::Medium, 10);
   bad.medium_fraction = 1.5;
   CHECK_THROWS_AS(collect_dataset(pendulum_factory(), "pendulum", bad), InvalidArgument);

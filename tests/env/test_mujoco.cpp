@@ -129,21 +129,23 @@ TEST_CASE("Locomotion: reward terms follow the gym formulas", "[env][mujoco]") {
   SECTION("hopper: fwd + 1 - 1e-3 sum a^2, clipped velocities in obs") {
     Hopper env;
     Vec<double> qv = Vec<double>::Zero(6);
-    qv[3] = 25.0;  // above the ±10 observation clip
+    qv[3] = 25.0;                       // above the ±10 observation clip
     const Vec<double> q0 = env.qpos();  // qpos0 of a fresh env
     const Vec<double> o = env.set_state(as_span(q0), as_span(qv));
     CHECK(o[5 + 3] == 10.0);
     const double x0 = env.qpos()[0];
     const Vec<double> a = act.head(3);
     const StepResult r = env.step(as_span(a));
-    CHECK(r.reward == Approx((env.qpos()[0] - x0) / 0.008 + 1.0 - 1e-3 * a.squaredNorm()).epsilon(1e-12));
+    CHECK(r.reward ==
+          Approx((env.qpos()[0] - x0) / 0.008 + 1.0 - 1e-3 * a.squaredNorm()).epsilon(1e-12));
   }
   SECTION("walker2d: fwd + 1 - 1e-3 sum a^2") {
     Walker2d env;
     env.reset(2);
     const double x0 = env.qpos()[0];
     const StepResult r = env.step(as_span(act));
-    CHECK(r.reward == Approx((env.qpos()[0] - x0) / 0.008 + 1.0 - 1e-3 * act.squaredNorm()).epsilon(1e-12));
+    CHECK(r.reward ==
+          Approx((env.qpos()[0] - x0) / 0.008 + 1.0 - 1e-3 * act.squaredNorm()).epsilon(1e-12));
   }
   SECTION("ant: torso xpos progress - 0.5 sum a^2 + 1, contact block zero") {
     Ant env;
@@ -156,7 +158,8 @@ TEST_CASE("Locomotion: reward terms follow the gym formulas", "[env][mujoco]") {
       r = env.step(as_span(a));
       REQUIRE_FALSE(r.terminated);
     }
-    CHECK(r.reward == Approx((env.data()->xpos[3] - x0) / 0.05 - 0.5 * a.squaredNorm() + 1.0).epsilon(1e-12));
+    CHECK(r.reward ==
+          Approx((env.data()->xpos[3] - x0) / 0.05 - 0.5 * a.squaredNorm() + 1.0).epsilon(1e-12));
     // The torso xpos trails qpos by one physics step.
     CHECK(env.data()->xpos[3] != env.qpos()[0]);
     CHECK(env.data()->ncon > 0);
@@ -186,7 +189,7 @@ TEST_CASE("Locomotion: termination rules", "[env][mujoco]") {
     StepResult r = env.step(as_span(zero3));
     CHECK_FALSE(r.terminated);
     CHECK(r.reward == Approx(1.0).margin(0.5));  // healthy bonus, little motion
-    q[1] = 0.5;  // torso too low
+    q[1] = 0.5;                                  // torso too low
     env.set_state(as_span(q), as_span(v));
     r = env.step(as_span(zero3));
     CHECK(r.terminated);
@@ -265,8 +268,10 @@ TEST_CASE("Locomotion: registry builds MuJoCo tasks; bad MJCF is a DataError", "
   Walker2d direct(LocomotionOptions{true, 1000});
   CHECK(env.reset(3) == direct.reset(3));
   CHECK(env.qpos() == direct.qpos());
-  CHECK_THROWS_AS(mujoco::load_model_from_string("<mujoco><worldbody><body><geom type=\"nosuch\"/></body></worldbody></mujoco>"),
-                  DataError);
+  CHECK_THROWS_AS(
+      mujoco::load_model_from_string(
+          "<mujoco><worldbody><body><geom type=\"nosuch\"/></body></worldbody></mujoco>"),
+      DataError);
 }
 
 TEST_CASE("EpisodeRecorder: timeout wins over terminal on the last step (D4RL)", "[env][mujoco]") {

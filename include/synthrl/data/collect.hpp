@@ -17,8 +17,8 @@
 ///
 /// Behaviour actions get N(0, action_noise²) added (then clipped), as D4RL's stochastic SAC
 /// policies act. The default σ = 0.05 costs about 1% of an ARS HalfCheetah policy's return
-/// (σ = 0.1 costs about 24%). Episodes end at `terminals` (the env terminated) or `timeouts` (step 1000);
-/// the last episode of a file is cut at N rows and may end with neither flag, as in D4RL.
+/// (σ = 0.1 costs about 24%). Episodes end at `terminals` (the env terminated) or `timeouts` (step
+/// 1000); the last episode of a file is cut at N rows and may end with neither flag, as in D4RL.
 /// Steps also store `infos/qpos`, `infos/qvel` (float32) and `metadata/*`.
 
 #include <chrono>
@@ -51,11 +51,16 @@ inline DatasetKind parse_dataset_kind(std::string_view s) {
 }
 inline const char* to_string(DatasetKind k) {
   switch (k) {
-    case DatasetKind::Random: return "random";
-    case DatasetKind::Medium: return "medium";
-    case DatasetKind::Expert: return "expert";
-    case DatasetKind::MediumReplay: return "medium-replay";
-    case DatasetKind::MediumExpert: return "medium-expert";
+    case DatasetKind::Random:
+      return "random";
+    case DatasetKind::Medium:
+      return "medium";
+    case DatasetKind::Expert:
+      return "expert";
+    case DatasetKind::MediumReplay:
+      return "medium-replay";
+    case DatasetKind::MediumExpert:
+      return "medium-expert";
   }
   return "?";
 }
@@ -73,15 +78,15 @@ inline double default_expert_target(std::string_view env) {
 /// Settings of one collection.
 struct CollectConfig {
   DatasetKind kind = DatasetKind::Random;
-  Index transitions = 1000000;   ///< rows of the file (medium-replay: at most this many)
+  Index transitions = 1000000;  ///< rows of the file (medium-replay: at most this many)
   std::uint64_t seed = 0;
-  double action_noise = 0.05;    ///< σ added to medium/expert actions
+  double action_noise = 0.05;  ///< σ added to medium/expert actions
   double expert_target = std::numeric_limits<double>::quiet_NaN();  ///< NaN = default per task
   double medium_fraction = 1.0 / 3.0;
-  ArsConfig ars{};               ///< its seed is replaced by `seed`; reward_shift set per task
-  Index max_iterations = 2000;   ///< ARS budget
-  double max_seconds = 600;      ///< ARS wall-clock budget (0 = none; makes runs time-dependent)
-  Index eval_every = 5;          ///< ARS iterations between evaluations
+  ArsConfig ars{};              ///< its seed is replaced by `seed`; reward_shift set per task
+  Index max_iterations = 2000;  ///< ARS budget
+  double max_seconds = 600;     ///< ARS wall-clock budget (0 = none; makes runs time-dependent)
+  Index eval_every = 5;         ///< ARS iterations between evaluations
   Index eval_episodes = 5;
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
@@ -90,8 +95,9 @@ struct CollectConfig {
 struct CollectReport {
   std::string env, kind;
   Index transitions = 0, episodes = 0;
-  double mean_episode_return = 0;       ///< over complete episodes in the file
-  double behaviour_return = std::numeric_limits<double>::quiet_NaN();  ///< evaluation of the policy used
+  double mean_episode_return = 0;  ///< over complete episodes in the file
+  double behaviour_return =
+      std::numeric_limits<double>::quiet_NaN();  ///< evaluation of the policy used
   double medium_return = std::numeric_limits<double>::quiet_NaN();
   double expert_return = std::numeric_limits<double>::quiet_NaN();
   double target = std::numeric_limits<double>::quiet_NaN();
@@ -137,7 +143,8 @@ class D4rlBuilder {
   }
   /// Mean return of the complete episodes added.
   [[nodiscard]] double mean_complete_return() const {
-    return complete_ ? return_sum_ / static_cast<double>(complete_) : std::numeric_limits<double>::quiet_NaN();
+    return complete_ ? return_sum_ / static_cast<double>(complete_)
+                     : std::numeric_limits<double>::quiet_NaN();
   }
   /// The dataset with infos/qpos, infos/qvel and the given metadata.
   Dataset build(const std::string& algorithm, std::int32_t iteration) const {
@@ -188,8 +195,9 @@ namespace detail {
 /// Episodes of `policy` until `b` holds `rows` more transitions or `max_episodes` were run.
 /// An episode that does not fit is cut at the budget (`allow_cut`) or dropped (then filling stops).
 template <PhysicsEnvironment E, Policy P>
-void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed, std::uint64_t& episode,
-               Index max_episodes = std::numeric_limits<Index>::max(), bool allow_cut = true) {
+void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed,
+               std::uint64_t& episode, Index max_episodes = std::numeric_limits<Index>::max(),
+               bool allow_cut = true) {
   const Index stop = b.size() + rows;
   for (Index k = 0; k < max_episodes && b.size() < stop && !b.full(); ++k) {
     EpisodeRecord e = record_episode(env, policy, episode_seed(seed ^ 0xc0113c7ULL, episode++));

@@ -34,8 +34,8 @@ struct StepResult {
 
 /// Static facts about a task: name, sizes, horizon and its D4RL-style reference returns.
 struct EnvInfo {
-  std::string name;      ///< registry name ("hopper", "pendulum", ...)
-  std::string gym_id;    ///< the Gym/Gymnasium id it reproduces ("Hopper-v3")
+  std::string name;    ///< registry name ("hopper", "pendulum", ...)
+  std::string gym_id;  ///< the Gym/Gymnasium id it reproduces ("Hopper-v3")
   Index obs_dim = 0;
   Index act_dim = 0;
   Index max_steps = 0;   ///< time limit (1000 locomotion, 200 Pendulum, 999 MountainCar)
@@ -91,7 +91,8 @@ class EpisodeClock {
   }
   /// Checks the call order and the action size before a step.
   void before_step(const char* where, std::span<const double> action, Index act_dim) const {
-    if (!running_) fail<LogicError>(where, "step() called before reset() or after the episode ended");
+    if (!running_)
+      fail<LogicError>(where, "step() called before reset() or after the episode ended");
     require(static_cast<Index>(action.size()) == act_dim, where, "action size", action.size(),
             act_dim);
     for (std::size_t i = 0; i < action.size(); ++i)

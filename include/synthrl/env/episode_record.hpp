@@ -20,7 +20,7 @@ struct EpisodeRecord {
   Mat<double> next_observations;  // (T, S)
   Vec<double> rewards;            // (T)
   std::vector<std::uint8_t> terminals, timeouts;  // (T)
-  Mat<double> qpos, qvel;         // (T, nq), (T, nv)  state of s_t
+  Mat<double> qpos, qvel;                         // (T, nq), (T, nv)  state of s_t
   [[nodiscard]] Index length() const { return rewards.size(); }
   [[nodiscard]] double ret() const { return rewards.sum(); }
 };

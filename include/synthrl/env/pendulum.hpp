@@ -55,9 +55,10 @@ class Pendulum {
   StepResult step(std::span<const double> action) {
     clock_.before_step("Pendulum::step", action, 1);
     const double u = detail::clip(action[0], -kMaxTorque, kMaxTorque);
-    const double cost = angle_normalize(th_) * angle_normalize(th_) + 0.1 * thdot_ * thdot_ +
-                        0.001 * (u * u);
-    double newthdot = thdot_ + (3.0 * kG / (2.0 * kL) * std::sin(th_) + 3.0 / (kM * kL * kL) * u) * kDt;
+    const double cost =
+        angle_normalize(th_) * angle_normalize(th_) + 0.1 * thdot_ * thdot_ + 0.001 * (u * u);
+    double newthdot =
+        thdot_ + (3.0 * kG / (2.0 * kL) * std::sin(th_) + 3.0 / (kM * kL * kL) * u) * kDt;
     newthdot = detail::clip(newthdot, -kMaxSpeed, kMaxSpeed);
     th_ = th_ + newthdot * kDt;
     thdot_ = newthdot;
@@ -105,8 +106,8 @@ class PendulumExpert {
   };
   PendulumExpert() : PendulumExpert(Config{}) {}
   explicit PendulumExpert(Config cfg) : cfg_(cfg), rng_(cfg.seed, 0x70656e64) {
-    require(cfg.noise >= 0.0 && std::isfinite(cfg.noise), "PendulumExpert::PendulumExpert",
-            "noise", cfg.noise, ">= 0");
+    require(cfg.noise >= 0.0 && std::isfinite(cfg.noise), "PendulumExpert::PendulumExpert", "noise",
+            cfg.noise, ">= 0");
   }
   /// obs = (cos θ, sin θ, θ̇) -> action (1).
   Vec<double> operator()(const Vec<double>& obs) {

@@ -28,8 +28,8 @@ class UniformPolicy {
     require(low_.size() == high_.size() && low_.size() > 0, "UniformPolicy::UniformPolicy",
             "bound sizes", low_.size(), high_.size());
     for (Index i = 0; i < low_.size(); ++i)
-      require(low_[i] <= high_[i], "UniformPolicy::UniformPolicy",
-              "low[" + std::to_string(i) + "]", low_[i], "<= high");
+      require(low_[i] <= high_[i], "UniformPolicy::UniformPolicy", "low[" + std::to_string(i) + "]",
+              low_[i], "<= high");
   }
   /// The action box of `env`.
   template <Environment E>

@@ -103,7 +103,8 @@ inline constexpr std::array<EnvEntry, 6> kEnvTable{{
 }};
 inline EnvInfo to_info(const EnvEntry& e) {
   const ReferenceScores ref = reference_scores(e.name);
-  return EnvInfo{e.name, e.gym_id, e.obs_dim, e.act_dim, e.max_steps, ref.min, ref.max, e.needs_mujoco};
+  return EnvInfo{e.name,      e.gym_id, e.obs_dim, e.act_dim,
+                 e.max_steps, ref.min,  ref.max,   e.needs_mujoco};
 }
 }  // namespace detail
 

@@ -53,8 +53,8 @@ struct ArsConfig {
 /// What one iteration did.
 struct ArsIterationStats {
   Index iteration = 0;
-  std::int64_t env_steps = 0;       ///< cumulative
-  double mean_rollout_return = 0;   ///< mean unshifted return of the 2N perturbed rollouts
+  std::int64_t env_steps = 0;      ///< cumulative
+  double mean_rollout_return = 0;  ///< mean unshifted return of the 2N perturbed rollouts
   double max_rollout_return = 0;
 };
 
@@ -90,8 +90,8 @@ class Ars {
       const auto k = static_cast<std::size_t>(j / 2);
       const double sign = (j % 2 == 0) ? 1.0 : -1.0;
       const Mat<double> W = policy_.weights() + sign * cfg_.noise * deltas_[k];
-      const std::uint64_t seed = episode_seed(cfg_.seed ^ 0x5eedULL,
-                                              static_cast<std::uint64_t>(iteration_ * N) + k);
+      const std::uint64_t seed =
+          episode_seed(cfg_.seed ^ 0x5eedULL, static_cast<std::uint64_t>(iteration_ * N) + k);
       out[static_cast<std::size_t>(j)] = rollout(env, W, seed, true, recorder_ != nullptr);
     });
 
@@ -99,9 +99,11 @@ class Ars {
     std::vector<Index> order(static_cast<std::size_t>(N));
     std::iota(order.begin(), order.end(), Index{0});
     auto score = [&](Index k) {
-      return std::max(out[static_cast<std::size_t>(2 * k)].shifted, out[static_cast<std::size_t>(2 * k + 1)].shifted);
+      return std::max(out[static_cast<std::size_t>(2 * k)].shifted,
+                      out[static_cast<std::size_t>(2 * k + 1)].shifted);
     };
-    std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return score(a) > score(b); });
+    std::stable_sort(order.begin(), order.end(),
+                     [&](Index a, Index b) { return score(a) > score(b); });
     double mean = 0, sq = 0;
     for (Index i = 0; i < cfg_.top; ++i) {
       const Index k = order[static_cast<std::size_t>(i)];
@@ -118,7 +120,8 @@ class Ars {
       Mat<double> g = Mat<double>::Zero(A, S);
       for (Index i = 0; i < cfg_.top; ++i) {
         const Index k = order[static_cast<std::size_t>(i)];
-        const double diff = out[static_cast<std::size_t>(2 * k)].shifted - out[static_cast<std::size_t>(2 * k + 1)].shifted;
+        const double diff = out[static_cast<std::size_t>(2 * k)].shifted -
+                            out[static_cast<std::size_t>(2 * k + 1)].shifted;
         g += diff * deltas_[static_cast<std::size_t>(k)];
       }
       policy_.weights() += (cfg_.step / (static_cast<double>(cfg_.top) * sigma)) * g;
@@ -148,8 +151,8 @@ class Ars {
     require(episodes >= 1, "Ars::evaluate", "episodes", episodes, ">= 1");
     std::vector<Rollout> out(static_cast<std::size_t>(episodes));
     parallel_for(episodes, [&](E& env, Index k) {
-      out[static_cast<std::size_t>(k)] =
-          rollout(env, policy_.weights(), episode_seed(seed, static_cast<std::uint64_t>(k)), false, false);
+      out[static_cast<std::size_t>(k)] = rollout(
+          env, policy_.weights(), episode_seed(seed, static_cast<std::uint64_t>(k)), false, false);
     });
     double s = 0;
     for (const auto& r : out) s += r.ret;
@@ -161,7 +164,8 @@ class Ars {
   /// Replaces the current policy (e.g. to continue from a saved one).
   void set_policy(const LinearPolicy& p) {
     require(p.obs_dim() == policy_.obs_dim() && p.act_dim() == policy_.act_dim(), "Ars::set_policy",
-            "policy shape", shape_str(p.act_dim(), p.obs_dim()), shape_str(policy_.act_dim(), policy_.obs_dim()));
+            "policy shape", shape_str(p.act_dim(), p.obs_dim()),
+            shape_str(policy_.act_dim(), policy_.obs_dim()));
     policy_ = p;
   }
   [[nodiscard]] std::int64_t env_steps() const { return steps_; }
@@ -178,7 +182,8 @@ class Ars {
     EpisodeRecord record;
   };
 
-  Rollout rollout(E& env, const Mat<double>& W, std::uint64_t seed, bool training, bool record) const {
+  Rollout rollout(E& env, const Mat<double>& W, std::uint64_t seed, bool training,
+                  bool record) const {
     Rollout r;
     r.stats = RunningStats(policy_.obs_dim());
     EpisodeRecorder rec;

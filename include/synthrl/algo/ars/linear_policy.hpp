@@ -90,7 +90,8 @@ class LinearPolicy {
   void set_normalization(const Vec<double>& mean, const Vec<double>& stddev) {
     require(mean.size() == obs_dim() && stddev.size() == obs_dim(),
             "LinearPolicy::set_normalization", "size", mean.size(), obs_dim());
-    set_inverse_normalization(mean, stddev.unaryExpr([](double s) { return s < 1e-8 ? 0.0 : 1.0 / s; }));
+    set_inverse_normalization(mean,
+                              stddev.unaryExpr([](double s) { return s < 1e-8 ? 0.0 : 1.0 / s; }));
   }
   /// Sets μ and σ⁻¹ directly (0 entries ignore that observation dimension).
   void set_inverse_normalization(const Vec<double>& mean, const Vec<double>& inv_std) {
@@ -101,8 +102,8 @@ class LinearPolicy {
   }
   /// Gaussian action noise σ_a with its own seeded generator (0 = deterministic policy).
   void set_action_noise(double sigma, std::uint64_t seed) {
-    require(sigma >= 0.0 && std::isfinite(sigma), "LinearPolicy::set_action_noise", "sigma",
-            sigma, ">= 0");
+    require(sigma >= 0.0 && std::isfinite(sigma), "LinearPolicy::set_action_noise", "sigma", sigma,
+            ">= 0");
     noise_ = sigma;
     rng_ = Rng(seed, 0x6c696e);
   }
@@ -138,10 +139,10 @@ inline void put_row(std::ostream& os, const char* key, const double* v, Index n)
   }
   os << '\n';
 }
-inline void get_row(std::istream& is, const std::string& path, const char* key, double* v, Index n) {
+inline void get_row(std::istream& is, const std::string& path, const char* key, double* v,
+                    Index n) {
   std::string k;
-  if (!(is >> k) || k != key)
-    fail<DataError>("load_linear_policy", path + ": field", k, key);
+  if (!(is >> k) || k != key) fail<DataError>("load_linear_policy", path + ": field", k, key);
   for (Index i = 0; i < n; ++i) {
     std::string tok;
     if (!(is >> tok)) fail<DataError>("load_linear_policy", path + ": values of " + key, i, n);
@@ -158,13 +159,14 @@ inline constexpr const char* kLinearPolicyMagic = "synthrl-linear-policy";
 inline void save_linear_policy(const std::string& path, const LinearPolicy& p,
                                const std::string& env_name) {
   std::ostringstream os;
-  os << kLinearPolicyMagic << " 1\nenv " << env_name << "\nobs_dim " << p.obs_dim()
-     << "\nact_dim " << p.act_dim() << '\n';
+  os << kLinearPolicyMagic << " 1\nenv " << env_name << "\nobs_dim " << p.obs_dim() << "\nact_dim "
+     << p.act_dim() << '\n';
   detail::put_row(os, "mean", p.obs_mean().data(), p.obs_dim());
   detail::put_row(os, "inv_std", p.obs_inv_std().data(), p.obs_dim());
   detail::put_row(os, "low", p.action_low().data(), p.act_dim());
   detail::put_row(os, "high", p.action_high().data(), p.act_dim());
-  for (Index i = 0; i < p.act_dim(); ++i) detail::put_row(os, "w", p.weights().row(i).data(), p.obs_dim());
+  for (Index i = 0; i < p.act_dim(); ++i)
+    detail::put_row(os, "w", p.weights().row(i).data(), p.obs_dim());
   write_file_atomic(path, os.str());
 }
 
@@ -192,7 +194,8 @@ inline LoadedLinearPolicy load_linear_policy(const std::string& path) {
   if (magic != kLinearPolicyMagic || version != 1)
     fail<DataError>("load_linear_policy", path + ": header", magic + " " + std::to_string(version),
                     std::string(kLinearPolicyMagic) + " 1");
-  if (!(in >> key >> env) || key != "env") fail<DataError>("load_linear_policy", path + ": missing env");
+  if (!(in >> key >> env) || key != "env")
+    fail<DataError>("load_linear_policy", path + ": missing env");
   if (!(in >> key >> S) || key != "obs_dim" || S <= 0 || S > 100000)
     fail<DataError>("load_linear_policy", path + ": obs_dim", S, "1..100000");
   if (!(in >> key >> A) || key != "act_dim" || A <= 0 || A > 100000)

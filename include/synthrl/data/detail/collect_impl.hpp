@@ -21,7 +21,8 @@ inline void say(const CollectConfig& cfg, const std::string& s) {
 
 /// Classic control: scripted expert, ε-mixtures for medium and medium-replay.
 template <PhysicsEnvironment E>
-Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& cfg, CollectReport& rep) {
+Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& cfg,
+                         CollectReport& rep) {
   const ReferenceScores ref = reference_scores(name);
   const std::uint64_t seed = cfg.seed;
   auto mix = [&](double eps, std::uint64_t s) {
@@ -34,7 +35,8 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
   };
   const double expert_score = score_of(0.0);
   rep.expert_return = ref.min + expert_score / 100.0 * (ref.max - ref.min);
-  // ε whose score is the medium fraction of the random→expert range (bisection; score falls with ε).
+  // ε whose score is the medium fraction of the random→expert range (bisection; score falls with
+  // ε).
   double eps_medium = 0.0;
   if (cfg.kind != DatasetKind::Expert) {
     const double want = 100.0 * cfg.medium_fraction;
@@ -45,7 +47,8 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
     }
     eps_medium = 0.5 * (lo + hi);
     rep.medium_return = ref.min + score_of(eps_medium) / 100.0 * (ref.max - ref.min);
-    say(cfg, "medium: epsilon " + std::to_string(eps_medium) + ", return " + std::to_string(rep.medium_return));
+    say(cfg, "medium: epsilon " + std::to_string(eps_medium) + ", return " +
+                 std::to_string(rep.medium_return));
   }
   D4rlBuilder b(cfg.transitions);
   std::uint64_t episode = 0;
@@ -64,21 +67,25 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
     }
     case DatasetKind::MediumExpert: {
       EpsilonMix pm = mix(eps_medium, seed), pe = mix(0.0, seed + 7);
-      fill_with(env, pm, b, cfg.transitions / 2, seed, episode, std::numeric_limits<Index>::max(), false);
+      fill_with(env, pm, b, cfg.transitions / 2, seed, episode, std::numeric_limits<Index>::max(),
+                false);
       fill_with(env, pe, b, cfg.transitions - b.size(), seed, episode);
       break;
     }
     case DatasetKind::MediumReplay: {
       // A "learning curve": ε falls linearly from 1 to the medium ε over the file.
       EpsilonMix p = mix(1.0, seed);
-      const double K = std::max(1.0, static_cast<double>(cfg.transitions) / static_cast<double>(env.max_steps()));
+      const double K = std::max(
+          1.0, static_cast<double>(cfg.transitions) / static_cast<double>(env.max_steps()));
       while (!b.full()) {
-        p.set_epsilon(std::max(eps_medium, 1.0 - (1.0 - eps_medium) * static_cast<double>(episode) / K));
+        p.set_epsilon(
+            std::max(eps_medium, 1.0 - (1.0 - eps_medium) * static_cast<double>(episode) / K));
         fill_with(env, p, b, cfg.transitions - b.size(), seed, episode, 1);  // one more episode
       }
       break;
     }
-    case DatasetKind::Random: break;
+    case DatasetKind::Random:
+      break;
   }
   rep.target_reached = true;
   return b.build("scripted", 0);
@@ -86,9 +93,11 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
 
 /// Locomotion: ARS behaviour policies.
 template <PhysicsEnvironment E, class Factory>
-Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig& cfg, CollectReport& rep) {
+Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig& cfg,
+                    CollectReport& rep) {
   using Clock = std::chrono::steady_clock;
-  const double target = std::isnan(cfg.expert_target) ? default_expert_target(name) : cfg.expert_target;
+  const double target =
+      std::isnan(cfg.expert_target) ? default_expert_target(name) : cfg.expert_target;
   check_positive("collect_dataset", "expert_target", target);
   const double medium_target = cfg.medium_fraction * target;
   const bool need_expert = cfg.kind == DatasetKind::Expert || cfg.kind == DatasetKind::MediumExpert;
@@ -112,9 +121,11 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
   for (; it < cfg.max_iterations; ++it) {
     const ArsIterationStats st = ars.iterate();
     const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
-    const bool last = it + 1 == cfg.max_iterations || (cfg.max_seconds > 0 && secs >= cfg.max_seconds);
+    const bool last =
+        it + 1 == cfg.max_iterations || (cfg.max_seconds > 0 && secs >= cfg.max_seconds);
     if ((it + 1) % cfg.eval_every == 0 || last) {
-      const double ev = ars.evaluate(cfg.eval_episodes, episode_seed(cfg.seed ^ 0xe7a1ULL, static_cast<std::uint64_t>(it)));
+      const double ev = ars.evaluate(
+          cfg.eval_episodes, episode_seed(cfg.seed ^ 0xe7a1ULL, static_cast<std::uint64_t>(it)));
       std::ostringstream os;
       os << "ARS iteration " << it + 1 << ": eval return " << ev << ", env steps " << st.env_steps
          << ", " << static_cast<int>(secs) << " s";
@@ -180,10 +191,12 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
       rep.behaviour_return = rep.expert_return;
       break;
     case DatasetKind::MediumExpert:
-      fill_with(env, *medium, b, cfg.transitions / 2, cfg.seed, episode, std::numeric_limits<Index>::max(), false);
+      fill_with(env, *medium, b, cfg.transitions / 2, cfg.seed, episode,
+                std::numeric_limits<Index>::max(), false);
       fill_with(env, *expert, b, cfg.transitions - b.size(), cfg.seed, episode);
       break;
-    default: break;
+    default:
+      break;
   }
   return b.build("ARS", static_cast<std::int32_t>(it));
 }
@@ -201,8 +214,10 @@ Dataset collect_dataset(Factory make, std::string_view env_name, const CollectCo
   const char* where = "collect_dataset";
   require(cfg.transitions >= 1, where, "transitions", cfg.transitions, ">= 1");
   require(cfg.transitions <= Index{100000000}, where, "transitions", cfg.transitions, "<= 1e8");
-  require(cfg.action_noise >= 0 && std::isfinite(cfg.action_noise), where, "action_noise", cfg.action_noise, ">= 0");
-  require(cfg.medium_fraction > 0 && cfg.medium_fraction < 1, where, "medium_fraction", cfg.medium_fraction, "in (0, 1)");
+  require(cfg.action_noise >= 0 && std::isfinite(cfg.action_noise), where, "action_noise",
+          cfg.action_noise, ">= 0");
+  require(cfg.medium_fraction > 0 && cfg.medium_fraction < 1, where, "medium_fraction",
+          cfg.medium_fraction, "in (0, 1)");
   require(cfg.eval_every >= 1, where, "eval_every", cfg.eval_every, ">= 1");
   require(cfg.eval_episodes >= 1, where, "eval_episodes", cfg.eval_episodes, ">= 1");
   require(cfg.max_iterations >= 1, where, "max_iterations", cfg.max_iterations, ">= 1");
@@ -233,7 +248,8 @@ Dataset collect_dataset(Factory make, std::string_view env_name, const CollectCo
       ++complete;
     }
   rep.episodes = static_cast<Index>(d->episodes().size());
-  rep.mean_episode_return = complete ? sum / static_cast<double>(complete) : std::numeric_limits<double>::quiet_NaN();
+  rep.mean_episode_return =
+      complete ? sum / static_cast<double>(complete) : std::numeric_limits<double>::quiet_NaN();
   if (report) *report = std::move(rep);
   return std::move(*d);
 }

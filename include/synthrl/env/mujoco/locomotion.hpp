@@ -8,11 +8,12 @@
 ///                 fwd = (x_after − x_before) / dt,  dt = timestep · frame_skip
 ///   truncation at 1000 steps; the healthy bonus is paid on the terminating step too.
 ///
-///   task         obs                                          reward                               terminates unless
-///   HalfCheetah  qpos[1:] ‖ qvel                (17)          fwd − 0.1 Σa²                        never
-///   Hopper       qpos[1:] ‖ clip(qvel, ±10)     (11)          fwd + 1 − 1e-3 Σa²                   s=(qpos,qvel) finite, |s[2:]|<100, z>0.7, |θ|<0.2
-///   Walker2d     qpos[1:] ‖ clip(qvel, ±10)     (17)          fwd + 1 − 1e-3 Σa²                   0.8<z<2, −1<θ<1
-///   Ant          qpos[2:] ‖ qvel ‖ clip(cfrc_ext, ±1) (111)   fwd − 0.5 Σa² − 5e-4 Σclip(cfrc)² + 1  finite, 0.2≤z≤1
+///   task         obs                                          reward terminates unless HalfCheetah
+///   qpos[1:] ‖ qvel                (17)          fwd − 0.1 Σa²                        never Hopper
+///   qpos[1:] ‖ clip(qvel, ±10)     (11)          fwd + 1 − 1e-3 Σa² s=(qpos,qvel) finite,
+///   |s[2:]|<100, z>0.7, |θ|<0.2 Walker2d     qpos[1:] ‖ clip(qvel, ±10)     (17)          fwd + 1
+///   − 1e-3 Σa²                   0.8<z<2, −1<θ<1 Ant          qpos[2:] ‖ qvel ‖ clip(cfrc_ext, ±1)
+///   (111)   fwd − 0.5 Σa² − 5e-4 Σclip(cfrc)² + 1  finite, 0.2≤z≤1
 ///
 /// x is qpos[0] except for Ant, where it is the torso's `xpos` (computed by mj_step before it
 /// integrates, so it trails qpos by one physics step, as in gym). Reset noise: HalfCheetah/Ant
@@ -119,8 +120,10 @@ class Locomotion {
   /// Starts an episode from given qpos `(nq)` and qvel `(nv)` (tests, replays).
   Vec<double> set_state(std::span<const double> qpos, std::span<const double> qvel) {
     const char* where = "Locomotion::set_state";
-    require(static_cast<int>(qpos.size()) == model_->nq, where, "qpos size", qpos.size(), model_->nq);
-    require(static_cast<int>(qvel.size()) == model_->nv, where, "qvel size", qvel.size(), model_->nv);
+    require(static_cast<int>(qpos.size()) == model_->nq, where, "qpos size", qpos.size(),
+            model_->nq);
+    require(static_cast<int>(qvel.size()) == model_->nv, where, "qvel size", qvel.size(),
+            model_->nv);
     mj_resetData(model_.get(), data_.get());
     for (int i = 0; i < model_->nq; ++i) data_->qpos[i] = qpos[i];
     for (int i = 0; i < model_->nv; ++i) data_->qvel[i] = qvel[i];
@@ -212,12 +215,13 @@ class Locomotion {
     const mjModel* m = model_.get();
     const mjData* d = data_.get();
     constexpr bool kAnt = std::is_same_v<Task, mujoco::AntTask>;
-    constexpr bool kClipVel = std::is_same_v<Task, mujoco::HopperTask> ||
-                              std::is_same_v<Task, mujoco::Walker2dTask>;
+    constexpr bool kClipVel =
+        std::is_same_v<Task, mujoco::HopperTask> || std::is_same_v<Task, mujoco::Walker2dTask>;
     const int skip = kAnt ? 2 : 1;
     Index k = 0;
     for (int i = skip; i < m->nq; ++i) obs_[k++] = d->qpos[i];
-    for (int i = 0; i < m->nv; ++i) obs_[k++] = kClipVel ? detail::clip(d->qvel[i], -10.0, 10.0) : d->qvel[i];
+    for (int i = 0; i < m->nv; ++i)
+      obs_[k++] = kClipVel ? detail::clip(d->qvel[i], -10.0, 10.0) : d->qvel[i];
     if constexpr (kAnt)
       for (int i = 0; i < 6 * m->nbody; ++i) obs_[k++] = detail::clip(d->cfrc_ext[i], -1.0, 1.0);
     return obs_;

@@ -89,13 +89,18 @@ inline std::string planar_leg(const PlanarLeg& p, bool legacy) {
   const std::string sfx = p.suffix;
   std::string s;
   s += "<body name=\"thigh" + sfx + "\" pos=\"0 0 1.05\">\n";
-  s += "<joint name=\"thigh" + sfx + "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 1.05\" range=\"-150 0\"/>\n";
-  s += capsule_fromto("thigh" + sfx + "_geom", {0, 0, 1.05}, {0, 0, 0.6}, 0.05, " friction=\"0.9\"", legacy);
+  s += "<joint name=\"thigh" + sfx +
+       "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 1.05\" range=\"-150 0\"/>\n";
+  s += capsule_fromto("thigh" + sfx + "_geom", {0, 0, 1.05}, {0, 0, 0.6}, 0.05, " friction=\"0.9\"",
+                      legacy);
   s += "<body name=\"leg" + sfx + "\" pos=\"0 0 0.35\">\n";
-  s += "<joint name=\"leg" + sfx + "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 0.6\" range=\"-150 0\"/>\n";
-  s += capsule_fromto("leg" + sfx + "_geom", {0, 0, 0.6}, {0, 0, 0.1}, 0.04, " friction=\"0.9\"", legacy);
+  s += "<joint name=\"leg" + sfx +
+       "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 0.6\" range=\"-150 0\"/>\n";
+  s += capsule_fromto("leg" + sfx + "_geom", {0, 0, 0.6}, {0, 0, 0.1}, 0.04, " friction=\"0.9\"",
+                      legacy);
   s += "<body name=\"foot" + sfx + "\" pos=\"" + num(p.foot_body_x) + " 0 0\">\n";
-  s += "<joint name=\"foot" + sfx + "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 0.1\" range=\"-45 45\"/>\n";
+  s += "<joint name=\"foot" + sfx +
+       "_joint\" type=\"hinge\" axis=\"0 -1 0\" pos=\"0 0 0.1\" range=\"-45 45\"/>\n";
   s += capsule_fromto("foot" + sfx + "_geom", {p.foot_back, 0, 0.1}, {p.foot_front, 0, 0.1},
                       p.foot_radius, " friction=\"" + num(p.foot_friction) + "\"", legacy);
   s += "</body>\n</body>\n</body>\n";
@@ -112,15 +117,18 @@ inline std::string hopper_mjcf(bool legacy_mass = false) {
       "<compiler angle=\"degree\" coordinate=\"global\" inertiafromgeom=\"true\"/>\n"
       "<default>\n"
       "<joint armature=\"1\" damping=\"1\" limited=\"true\"/>\n"
-      "<geom conaffinity=\"1\" condim=\"1\" contype=\"1\" margin=\"0.001\" solimp=\"0.8 0.8 0.01\" solref=\"0.02 1\"/>\n"
+      "<geom conaffinity=\"1\" condim=\"1\" contype=\"1\" margin=\"0.001\" solimp=\"0.8 0.8 0.01\" "
+      "solref=\"0.02 1\"/>\n"
       "<motor ctrllimited=\"true\" ctrlrange=\"-0.4 0.4\"/>\n"
       "</default>\n"
       "<option integrator=\"RK4\" timestep=\"0.002\"/>\n"
       "<worldbody>\n"
-      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"20 20 0.125\" conaffinity=\"1\" condim=\"3\"/>\n"
+      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"20 20 0.125\" conaffinity=\"1\" "
+      "condim=\"3\"/>\n"
       "<body name=\"torso\" pos=\"0 0 1.25\">\n";
   s += root_planar_joints("0 0 1.25", " ref=\"1.25\"");
-  s += capsule_fromto("torso_geom", {0, 0, 1.45}, {0, 0, 1.05}, 0.05, " friction=\"0.9\"", legacy_mass);
+  s += capsule_fromto("torso_geom", {0, 0, 1.45}, {0, 0, 1.05}, 0.05, " friction=\"0.9\"",
+                      legacy_mass);
   s += planar_leg({"", -0.13, 0.26, 0.13, 0.06, 2.0}, legacy_mass);
   s += "</body>\n</worldbody>\n<actuator>\n";
   for (const char* j : {"thigh_joint", "leg_joint", "foot_joint"}) s += motor(j, 200);
@@ -136,14 +144,17 @@ inline std::string walker2d_mjcf(bool legacy_mass = false) {
       "<compiler angle=\"degree\" coordinate=\"global\" inertiafromgeom=\"true\"/>\n"
       "<default>\n"
       "<joint armature=\"0.01\" damping=\"0.1\" limited=\"true\"/>\n"
-      "<geom conaffinity=\"0\" condim=\"3\" contype=\"1\" density=\"1000\" friction=\"0.7 0.1 0.1\"/>\n"
+      "<geom conaffinity=\"0\" condim=\"3\" contype=\"1\" density=\"1000\" friction=\"0.7 0.1 "
+      "0.1\"/>\n"
       "</default>\n"
       "<option integrator=\"RK4\" timestep=\"0.002\"/>\n"
       "<worldbody>\n"
-      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" condim=\"3\"/>\n"
+      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" "
+      "condim=\"3\"/>\n"
       "<body name=\"torso\" pos=\"0 0 1.25\">\n";
   s += root_planar_joints("0 0 1.25", " ref=\"1.25\"");
-  s += capsule_fromto("torso_geom", {0, 0, 1.45}, {0, 0, 1.05}, 0.05, " friction=\"0.9\"", legacy_mass);
+  s += capsule_fromto("torso_geom", {0, 0, 1.45}, {0, 0, 1.05}, 0.05, " friction=\"0.9\"",
+                      legacy_mass);
   s += planar_leg({"", 0.0, 0.2, 0.2, 0.06, 0.9}, legacy_mass);
   s += planar_leg({"_left", 0.0, 0.2, 0.2, 0.06, 1.9}, legacy_mass);
   s += "</body>\n</worldbody>\n<actuator>\n";
@@ -167,24 +178,58 @@ inline std::string half_cheetah_mjcf(bool legacy_mass = false) {
   };
   static constexpr std::array<Segment, 6> kSeg{{
       {"bthigh", "torso", {-0.5, 0, 0}, -0.52, 1.05, 240, 6, {0.1, 0, -0.13}, -3.8, 0.145, 120},
-      {"bshin", "bthigh", {0.16, 0, -0.25}, -0.785, 0.785, 180, 4.5, {-0.14, 0, -0.07}, -2.03, 0.15, 90},
-      {"bfoot", "bshin", {-0.28, 0, -0.14}, -0.4, 0.785, 120, 3, {0.03, 0, -0.097}, -0.27, 0.094, 60},
+      {"bshin",
+       "bthigh",
+       {0.16, 0, -0.25},
+       -0.785,
+       0.785,
+       180,
+       4.5,
+       {-0.14, 0, -0.07},
+       -2.03,
+       0.15,
+       90},
+      {"bfoot",
+       "bshin",
+       {-0.28, 0, -0.14},
+       -0.4,
+       0.785,
+       120,
+       3,
+       {0.03, 0, -0.097},
+       -0.27,
+       0.094,
+       60},
       {"fthigh", "torso", {0.5, 0, 0}, -1, 0.7, 180, 4.5, {-0.07, 0, -0.12}, 0.52, 0.133, 120},
-      {"fshin", "fthigh", {-0.14, 0, -0.24}, -1.2, 0.87, 120, 3, {0.065, 0, -0.09}, -0.6, 0.106, 60},
+      {"fshin",
+       "fthigh",
+       {-0.14, 0, -0.24},
+       -1.2,
+       0.87,
+       120,
+       3,
+       {0.065, 0, -0.09},
+       -0.6,
+       0.106,
+       60},
       {"ffoot", "fshin", {0.13, 0, -0.18}, -0.5, 0.5, 60, 1.5, {0.045, 0, -0.07}, -0.6, 0.07, 30},
   }};
   constexpr double r = 0.046;
   std::string s =
       "<mujoco model=\"cheetah\">\n"
-      "<compiler angle=\"radian\" coordinate=\"local\" inertiafromgeom=\"true\" settotalmass=\"14\"/>\n"
+      "<compiler angle=\"radian\" coordinate=\"local\" inertiafromgeom=\"true\" "
+      "settotalmass=\"14\"/>\n"
       "<default>\n"
-      "<joint armature=\"0.1\" damping=\"0.01\" limited=\"true\" solimplimit=\"0 0.8 0.03\" solreflimit=\"0.02 1\" stiffness=\"8\"/>\n"
-      "<geom conaffinity=\"0\" condim=\"3\" contype=\"1\" friction=\"0.4 0.1 0.1\" solimp=\"0 0.8 0.01\" solref=\"0.02 1\"/>\n"
+      "<joint armature=\"0.1\" damping=\"0.01\" limited=\"true\" solimplimit=\"0 0.8 0.03\" "
+      "solreflimit=\"0.02 1\" stiffness=\"8\"/>\n"
+      "<geom conaffinity=\"0\" condim=\"3\" contype=\"1\" friction=\"0.4 0.1 0.1\" solimp=\"0 0.8 "
+      "0.01\" solref=\"0.02 1\"/>\n"
       "<motor ctrllimited=\"true\" ctrlrange=\"-1 1\"/>\n"
       "</default>\n"
       "<option gravity=\"0 0 -9.81\" timestep=\"0.01\"/>\n"
       "<worldbody>\n"
-      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" condim=\"3\"/>\n"
+      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" "
+      "condim=\"3\"/>\n"
       "<body name=\"torso\" pos=\"0 0 0.7\">\n";
   s += root_planar_joints("0 0 0", "");
   s += capsule_fromto("torso", {-0.5, 0, 0}, {0.5, 0, 0}, r, "", legacy_mass);
@@ -230,13 +275,16 @@ inline std::string ant_mjcf(bool legacy_mass = false) {
       "<option integrator=\"RK4\" timestep=\"0.01\"/>\n"
       "<default>\n"
       "<joint armature=\"1\" damping=\"1\" limited=\"true\"/>\n"
-      "<geom conaffinity=\"0\" condim=\"3\" density=\"5.0\" friction=\"1 0.5 0.5\" margin=\"0.01\"/>\n"
+      "<geom conaffinity=\"0\" condim=\"3\" density=\"5.0\" friction=\"1 0.5 0.5\" "
+      "margin=\"0.01\"/>\n"
       "</default>\n"
       "<worldbody>\n"
-      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" condim=\"3\"/>\n"
+      "<geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\"40 40 40\" conaffinity=\"1\" "
+      "condim=\"3\"/>\n"
       "<body name=\"torso\" pos=\"0 0 0.75\">\n"
       "<geom name=\"torso_geom\" type=\"sphere\" pos=\"0 0 0\" size=\"0.25\"/>\n"
-      "<joint name=\"root\" type=\"free\" pos=\"0 0 0\" armature=\"0\" damping=\"0\" limited=\"false\" margin=\"0.01\"/>\n";
+      "<joint name=\"root\" type=\"free\" pos=\"0 0 0\" armature=\"0\" damping=\"0\" "
+      "limited=\"false\" margin=\"0.01\"/>\n";
   for (std::size_t i = 0; i < kLeg.size(); ++i) {
     const Leg& l = kLeg[i];
     const std::string id = std::to_string(i + 1);
@@ -244,7 +292,8 @@ inline std::string ant_mjcf(bool legacy_mass = false) {
     s += "<body name=\"" + std::string(l.name) + "_leg\" pos=\"0 0 0\">\n";
     s += capsule_fromto("aux_" + id + "_geom", o, d, r, "", legacy_mass);
     s += "<body name=\"aux_" + id + "\" pos=\"" + vec(d) + "\">\n";
-    s += "<joint name=\"hip_" + id + "\" type=\"hinge\" axis=\"0 0 1\" pos=\"0 0 0\" range=\"-30 30\"/>\n";
+    s += "<joint name=\"hip_" + id +
+         "\" type=\"hinge\" axis=\"0 0 1\" pos=\"0 0 0\" range=\"-30 30\"/>\n";
     s += capsule_fromto(std::string(l.name) + "_upper_geom", o, d, r, "", legacy_mass);
     s += "<body name=\"" + std::string(l.name) + "_foot\" pos=\"" + vec(d) + "\">\n";
     s += "<joint name=\"ankle_" + id + "\" type=\"hinge\" axis=\"" + l.ankle_axis +
