@@ -5,7 +5,7 @@
 //   3. SAC+CQL (REFERENCE.md section 6 defaults, smaller networks) with evaluations of the
 //      deterministic policy; prints the learning curve and final/best normalised scores.
 // Usage: example_cql_pendulum [--smoke] [--updates N] [--hidden H] [--pretrain N]
-//                             [--episodes E] [--seed S] [--threads T] [--reward-scale R]
+//                             [--episodes E] [--seed S] [--threads T] [--reward-scale R] [--min-q-weight W]
 //                             [--eval-every K] [--write-dataset FILE.h5]
 #include <chrono>
 #include <cstdio>
@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   Index hidden = 256, episodes = 50, eval_episodes = 10;
   std::uint64_t seed = 0;
   int threads = 2;
-  double reward_scale = 1.0;
+  double reward_scale = 1.0, min_q_weight = 5.0;
   std::string write_dataset;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   for (int i = 1; i < argc; ++i) {
@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     else if (a == "--eval-every") eval_every = std::stoll(next());
     else if (a == "--write-dataset") write_dataset = next();
     else if (a == "--reward-scale") reward_scale = std::stod(next());
+    else if (a == "--min-q-weight") min_q_weight = std::stod(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -81,6 +82,7 @@ int main(int argc, char** argv) {
   cfg.seed = seed;
   cfg.threads = threads;
   cfg.reward_scale = reward_scale;
+  cfg.min_q_weight = min_q_weight;
   const CqlData<float> data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
   std::printf("dataset: %lld transitions, mean episode return %.1f; Q_max %.3f\n",
               static_cast<long long>(data.size()),

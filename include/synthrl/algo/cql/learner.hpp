@@ -166,6 +166,7 @@ class CqlLearner {
   CqlStats compute_gradients(const CqlBatch<T>& b, const CqlNoise<T>& nz) {
     const Index B = cfg_.batch, S = cfg_.obs_dim, A = cfg_.act_dim, n = cfg_.cql_n_actions;
     check_inputs(b, nz);
+    const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index nb = 3 * n;           // OOD blocks
     const Index grad_rows = (1 + nb) * B;
     const Index R = grad_rows + B;

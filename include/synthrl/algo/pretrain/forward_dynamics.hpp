@@ -93,6 +93,7 @@ class ForwardDynamicsPretrainer {
   /// One update; returns L (sum of both critics' MSE). NumericalError on a non-finite loss
   /// (before the optimiser step).
   double step() {
+    const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index B = cfg_.batch, dS = y_.cols();
     const std::uint64_t N = static_cast<std::uint64_t>(data_.size());
     const Mat<float>& St = *data_.state_table;

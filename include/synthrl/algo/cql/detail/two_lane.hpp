@@ -4,9 +4,10 @@
 /// `run(f0, f1)` executes f0 on the calling thread and f1 on the worker, then waits; no
 /// allocation per call (the task is passed as a pointer plus a trampoline). An exception in
 /// either task is rethrown in the caller after both finished.
-/// The lanes are the parallelism: constructing a TwoLane makes Eigen's own products
-/// single-threaded (Eigen::setNbThreads(1), a process-wide setting that matters only when Eigen
-/// is built with OpenMP), so lanes never oversubscribe the cores and every product sums in the
+/// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner and pre-trainer
+/// around each update) makes Eigen's own products single-threaded for that time and restores
+/// the previous setting afterwards. This matters only when Eigen is built with OpenMP
+/// (synthrl::openmp): lanes then never oversubscribe the cores, and every product sums in the
 /// same order whatever the lane count.
 
 #include <Eigen/Core>
@@ -19,10 +20,30 @@
 
 namespace synthrl::detail {
 
+/// RAII: Eigen products single-threaded while alive (no-op without OpenMP).
+class EigenSingleThread {
+ public:
+  EigenSingleThread() {
+#ifdef _OPENMP
+    prev_ = Eigen::nbThreads();
+    Eigen::setNbThreads(1);
+#endif
+  }
+  ~EigenSingleThread() {
+#ifdef _OPENMP
+    Eigen::setNbThreads(prev_);
+#endif
+  }
+  EigenSingleThread(const EigenSingleThread&) = delete;
+  EigenSingleThread& operator=(const EigenSingleThread&) = delete;
+
+ private:
+  [[maybe_unused]] int prev_ = 1;
+};
+
 class TwoLane {
  public:
   explicit TwoLane(int lanes = 2) : lanes_(lanes < 2 ? 1 : 2) {
-    Eigen::setNbThreads(1);
     if (lanes_ == 2) worker_ = std::thread([this] { loop(); });
   }
   TwoLane(const TwoLane&) = delete;
