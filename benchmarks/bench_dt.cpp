@@ -10,6 +10,24 @@
 // FLOPs are the dense products only: 2 N P_mm (forward) x 3 (forward + backward) for the
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
 // Threads take effect only when built with OpenMP (synthrl::openmp).
+//
+// Measured (Xeon, 2 vCPUs with AVX-512, shared with other jobs: load average 7-15, so CPU time
+// per iteration is the meaningful number; float, Release):
+//   default ISA (SSE, no FMA):    BM_DtUpdate_Step/64/20/128/1   ~690 ms CPU per update (1.4/s)
+//   -DCMAKE_CXX_FLAGS=-march=native (AVX-512):
+//                                 BM_DtUpdate_Step/64/20/128/1   ~270 ms CPU per update (3.7/s),
+//                                 ~55 GFLOP/s = 26% of one core's FMA peak (210 GFLOP/s);
+//                                 GEMM kernels ~50% of the time, dropout masks ~7%, page faults
+//                                 from per-step buffer churn in the transformer layers ~13%
+//                                 BM_GptPretrain_Step/8/1024/128/1   0.99 s CPU per update
+//                                 (69 GFLOP/s, 32% of peak)
+//                                 BM_GptPretrain_Step/64/1024/128/2  27.8 s CPU per update (the
+//                                 attention probabilities alone are 64 x 1024^2 floats per layer)
+//   The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore ~44 h of one core
+//   at the 8-sequence efficiency (~7.9 s/update) and ~150 h at the measured 64-sequence rate;
+//   the full 80k-update schedule 4x that. Demos use scaled-down runs (examples/dt_pendulum.cpp:
+//   400 updates of 8 x 256 tokens, C = 64, 2 layers).
+//   Target >= 10 DT updates/s is not reached (PyTorch reference: 3.1/s on a GPU-less CPU).
 #include <benchmark/benchmark.h>
 #include <immintrin.h>
 
