@@ -27,7 +27,7 @@
 //   at the 8-sequence efficiency (~7.9 s/update) and ~150 h at the measured 64-sequence rate;
 //   the full 80k-update schedule 4x that. Demos use scaled-down runs (examples/dt_pendulum.cpp:
 //   400 updates of 8 x 256 tokens, C = 64, 2 layers).
-//   Target >= 10 DT updates/s is not reached (PyTorch reference: 3.1/s on a GPU-less CPU).
+//   The target of >= 10 DT updates/s is not reached (PyTorch reference: 3.1/s).
 #include <benchmark/benchmark.h>
 #include <immintrin.h>
 
