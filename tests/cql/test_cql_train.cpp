@@ -250,3 +250,25 @@ TEST_CASE("CqlCritic: forward-dynamics gradient matches central differences", "[
   CHECK(coords.size() > 50);
   CHECK(worst < 1e-6);
 }
+
+TEST_CASE("CqlTrainer: learns Pendulum from a noisy-expert dataset", "[cql][learning][.slow]") {
+  // 50 episodes (9,950 transitions) of the scripted expert with sigma = 1 (mean return -190);
+  // the uniform-random policy returns about -1228 and the untrained actor about -1300 to -1480.
+  // Measured (seed 0, 64-unit networks): -946 after 2,000 updates.
+  const Dataset ds = cqltest::pendulum_dataset(50, 1000, 1.0);
+  AnyEnv env = make_env("pendulum");
+  CqlConfig cfg;
+  cfg.obs_dim = 3;
+  cfg.act_dim = 1;
+  cfg.critic_hidden = cfg.actor_hidden = {64, 64};
+  cfg.seed = 0;
+  const auto data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+  CqlTrainer<float> tr(cfg, data);
+  double best = -1e9;
+  for (int u = 1; u <= 2000; ++u) {
+    tr.step();
+    if (u % 500 == 0) best = std::max(best, tr.evaluate(env, 5, u / 500));
+  }
+  INFO("best return " << best);
+  CHECK(best > -1100.0);
+}
