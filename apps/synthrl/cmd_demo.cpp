@@ -48,7 +48,7 @@ json cql_sweep(const DemoOpts& o, const fs::path& data) {
 
 json dt_sweep(const DemoOpts& o, const fs::path& data) {
   const json train = {{"updates", o.dt_updates}, {"eval-every", o.dt_updates / o.evals},
-                      {"eval-episodes", 5}, {"embed", 64}, {"layers", 2}, {"heads", 1}};
+                      {"eval-episodes", 5}, {"embed", 64}, {"layers", 2}, {"heads", 1}, {"batch", 16}};
   return {{"name", "demo-dt"},
           {"out", "runs/dt"},
           {"algorithm", "dt"},
