@@ -29,7 +29,9 @@
 namespace synthrl {
 
 /// numpy's float64 sum of a contiguous array (`np.sum(x)` / `x.sum(axis=-1)` per row).
-inline double numpy_sum(const double* a, Index n) {
+/// (Kept out of line: with a caller-constant n, GCC 12 inlines the recursion and raises false
+/// -Warray-bounds warnings on the branches that cannot run.)
+[[gnu::noipa]] inline double numpy_sum(const double* a, Index n) {
   struct Pairwise {
     static double sum(const double* x, Index m) {
       if (m < 8) {
