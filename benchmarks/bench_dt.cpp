@@ -17,8 +17,9 @@
 //   -DCMAKE_CXX_FLAGS=-march=native (AVX-512):
 //                                 BM_DtUpdate_Step/64/20/128/1   ~270 ms CPU per update (3.7/s),
 //                                 ~55 GFLOP/s = 26% of one core's FMA peak (210 GFLOP/s);
-//                                 GEMM kernels ~50% of the time, dropout masks ~7%, page faults
-//                                 from per-step buffer churn in the transformer layers ~13%
+//                                 GEMM kernels ~50% of the profile, dropout masks ~7%, first
+//                                 touches of the setup's buffers ~13% (setup reruns per
+//                                 benchmark run; a trainer step itself allocates no Eigen memory)
 //                                 BM_GptPretrain_Step/8/1024/128/1   0.99 s CPU per update
 //                                 (69 GFLOP/s, 32% of peak)
 //                                 BM_GptPretrain_Step/64/1024/128/2  27.8 s CPU per update (the

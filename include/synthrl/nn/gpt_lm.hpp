@@ -87,8 +87,9 @@ class GptLm {
     constexpr const char* kWhere = "GptLm::forward";
     const Index B = tokens.rows(), L = tokens.cols();
     require(B >= 1 && L >= 1, kWhere, "tokens shape", shape_str(B, L), "(>= 1, >= 1)");
-    require(L <= cfg_.positions, kWhere, "sequence length", L,
-            "<= the model's context " + std::to_string(cfg_.positions));
+    if (L > cfg_.positions)
+      fail<InvalidArgument>(kWhere, "sequence length", L,
+                            "<= the model's context " + std::to_string(cfg_.positions));
     const Mat<T>& te = wte_.forward(tokens);  // (B*T, C), checks ids
     pos_.resize(static_cast<std::size_t>(B * L));
     for (Index b = 0; b < B; ++b)
