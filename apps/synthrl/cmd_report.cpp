@@ -16,10 +16,55 @@
 namespace {
 using synthrl::app::find_runs;
 
+// The paper's speed table: the first update at which the mean-over-seeds learning curve of each
+// variant reaches `fraction` x the baseline's final score (mean of its last four evaluations).
+std::string speed_table(const std::vector<std::string>& dirs, const std::string& baseline, double fraction) {
+  std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
+  std::map<std::string, std::vector<double>> base_final;
+  for (const auto& r : find_runs(dirs, "progress.csv")) {
+    synthrl::RunDir run(r.dir, true);
+    const auto& rows = run.rows();
+    if (rows.empty() || !std::any_of(rows.front().values.begin(), rows.front().values.end(),
+                                     [](const auto& kv) { return kv.first == "normalized_score"; }))
+      continue;
+    for (const auto& row : rows) curves[r.dataset][r.variant][row.update].push_back(synthrl::RunDir::value(row, "normalized_score"));
+    if (r.variant == baseline) base_final[r.dataset].push_back(run.final_of("normalized_score"));
+  }
+  if (base_final.empty())
+    synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--speed-baseline", baseline, "a variant present in the runs");
+  std::set<std::string> variants;
+  for (const auto& [d, vs] : curves)
+    for (const auto& [v, c] : vs) variants.insert(v);
+  std::ostringstream os;
+  os << "| updates to " << static_cast<int>(fraction * 100 + 0.5) << "% of " << baseline << " final";
+  for (const auto& v : variants) os << " | " << v;
+  os << " |\n|---";
+  for (std::size_t i = 0; i < variants.size(); ++i) os << "|---";
+  os << "|\n";
+  for (const auto& [d, vs] : curves) {
+    if (!base_final.count(d)) continue;
+    const double target = fraction * synthrl::aggregate(base_final[d]).mean;
+    os << "| " << d;
+    for (const auto& v : variants) {
+      auto it = vs.find(v);
+      std::int64_t u = -1;
+      if (it != vs.end()) {
+        std::vector<std::pair<std::int64_t, double>> mean;
+        for (const auto& [upd, vals] : it->second) mean.emplace_back(upd, synthrl::aggregate(vals).mean);
+        u = synthrl::updates_to_reach(mean, target);
+      }
+      os << " | " << (u < 0 ? std::string("-") : std::to_string(u));
+    }
+    os << " |\n";
+  }
+  return os.str();
+}
+
 void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   struct Opts {
     std::vector<std::string> dirs;
-    std::string metric = "final", format = "markdown";
+    std::string metric = "final", format = "markdown", speed_baseline;
+    double speed_fraction = 0.9;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = parent.add_subcommand("report", "Paper-style table over seeds from finished runs");
@@ -27,7 +72,15 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   cmd->add_option("--metric", o->metric, "final (mean of the last four evaluations) or best")
       ->check(CLI::IsMember({"final", "best"}));
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"markdown", "csv", "latex"}));
+  cmd->add_option("--speed-baseline", o->speed_baseline,
+                  "Instead: updates each variant needs to reach 90% of this variant's final score");
+  cmd->add_option("--speed-fraction", o->speed_fraction, "Fraction of the baseline's final score")
+      ->check(CLI::Range(0.0, 10.0));
   cmd->callback([o, &ctx] {
+    if (!o->speed_baseline.empty()) {
+      std::cout << speed_table(o->dirs, o->speed_baseline, o->speed_fraction);
+      return;
+    }
     std::vector<synthrl::RunRecord> recs;
     for (const auto& r : find_runs(o->dirs, "summary.json")) {
       const auto& v = r.summary[o->metric];

@@ -32,4 +32,10 @@ head -c 8 "$tmp/curves.png" | od -An -c | grep -q 'P   N   G'
 "$bin" plot "$tmp/runs" --out "$tmp/curves.svg" >/dev/null
 grep -q '<svg' "$tmp/curves.svg"
 grep -q '^3000 55 5 2$' "$tmp/curves_data/curve1.dat" || grep -q '^3000 50 0 2$' "$tmp/curves_data/curve1.dat"
+# speed table: CQL final = 37.5 (mean over seeds), 90% = 33.75; mean curves CQL 10,20,30,40,60 ->
+# first >= 33.75 at update 4000; CQL+MDP 30,40,... -> 2000.
+speed=$("$bin" report "$tmp/runs" --speed-baseline CQL)
+echo "$speed"
+grep -q '^| pendulum | 4000 | 2000 |$' <<<"$speed"
+if "$bin" report "$tmp/runs" --speed-baseline nope 2>/dev/null; then echo "unknown baseline accepted"; exit 1; fi
 echo "report/plot OK"
