@@ -13,10 +13,11 @@
 //
 // Measured (Xeon, 2 vCPUs with AVX-512, shared with other jobs: load average 7-15, so CPU time
 // per iteration is the meaningful number; float, Release):
-//   default ISA (SSE, no FMA):    BM_DtUpdate_Step/64/20/128/1   ~690 ms CPU per update (1.4/s)
+//   default ISA (SSE, no FMA):    BM_DtUpdate_Step/64/20/128/1   ~660-690 ms per update (1.5/s)
 //   -DCMAKE_CXX_FLAGS=-march=native (AVX-512):
-//                                 BM_DtUpdate_Step/64/20/128/1   ~270 ms CPU per update (3.7/s),
-//                                 ~55 GFLOP/s = 26% of one core's FMA peak (210 GFLOP/s);
+//                                 BM_DtUpdate_Step/64/20/128/1   ~245-270 ms per update (4.0/s),
+//                                 ~58 GFLOP/s = 27% of one core's FMA peak (210 GFLOP/s);
+//                                 2 threads were slower (0.8/s) with the second core busy;
 //                                 GEMM kernels ~50% of the profile, dropout masks ~7%, first
 //                                 touches of the setup's buffers ~13% (setup reruns per
 //                                 benchmark run; a trainer step itself allocates no Eigen memory)
