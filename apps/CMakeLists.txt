@@ -37,3 +37,9 @@ if(SYNTHRL_BUILD_TESTS)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_plan.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.sweep_plan PROPERTIES LABELS "unit;app;python")
 endif()
+if(SYNTHRL_BUILD_TESTS)
+  # A real Slurm job array on a one-node cluster started on localhost (needs root and slurm-wlm).
+  add_test(NAME app.slurm_sweep
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/slurm_sweep.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.slurm_sweep PROPERTIES LABELS "app;slurm" RUN_SERIAL TRUE TIMEOUT 900)
+endif()

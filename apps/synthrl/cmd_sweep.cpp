@@ -126,6 +126,7 @@ void setup(CLI::App& parent, Context& ctx) {
       return;
     }
     if (!o->slurm.empty()) {
+      fs::create_directories(plan.out / "slurm");  // Slurm does not create --output directories
       synthrl::detail::write_text_atomic(o->slurm, slurm_script(plan, o->file, o->threads));
       fs::permissions(o->slurm, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
       ctx.emit({{"slurm", o->slurm}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
