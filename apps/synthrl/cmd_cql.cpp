@@ -182,9 +182,15 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
     }
   }
   bar.finish();
-  synthrl::JsonObject extra;
-  extra.set("algorithm", "cql_forward_dynamics").set("seed", o.seed);
-  run.write_summary(pre.updates(), secs(), extra, "loss");
+  // Pre-training has no evaluations, so no final/best scores: like `pretrain gpt`, the summary
+  // reports the loss of the last progress row.
+  synthrl::JsonObject summary;
+  summary.set("algorithm", "cql_forward_dynamics")
+      .set("seed", o.seed)
+      .set("final_loss", run.rows().empty() ? std::nan("") : synthrl::RunDir::value(run.rows().back(), "loss"))
+      .set("updates", pre.updates())
+      .set("seconds", secs());
+  synthrl::detail::write_text_atomic(run.summary_path(), summary.dump(2) + "\n");
   nlohmann::json j;
   j["run_dir"] = o.out;
   j["updates"] = pre.updates();
