@@ -31,6 +31,8 @@
 //   400 updates of 8 x 256 tokens, C = 64, 2 layers).
 //   The target of >= 10 DT updates/s is not reached (PyTorch reference: 3.1/s).
 #include <benchmark/benchmark.h>
+
+#include "fma_peak.hpp"
 #include <immintrin.h>
 
 #include <chrono>
@@ -47,51 +49,9 @@ using namespace synthrl;
 
 namespace {
 
-constexpr int kAcc = 12;
-__attribute__((target("avx512f"), noinline)) double fma512(long iters) {
-  __m512 acc[kAcc];
-  for (int i = 0; i < kAcc; ++i) acc[i] = _mm512_set1_ps(1.0f + 0.001f * static_cast<float>(i));
-  const __m512 a = _mm512_set1_ps(0.999999f), b = _mm512_set1_ps(1e-7f);
-  for (long it = 0; it < iters; ++it)
-    for (int i = 0; i < kAcc; ++i) acc[i] = _mm512_fmadd_ps(acc[i], a, b);
-  __m512 s = acc[0];
-  for (int i = 1; i < kAcc; ++i) s = _mm512_add_ps(s, acc[i]);
-  benchmark::DoNotOptimize(s);
-  return 2.0 * 16 * kAcc * static_cast<double>(iters);
-}
-__attribute__((target("avx2,fma"), noinline)) double fma256(long iters) {
-  __m256 acc[kAcc];
-  for (int i = 0; i < kAcc; ++i) acc[i] = _mm256_set1_ps(1.0f + 0.001f * static_cast<float>(i));
-  const __m256 a = _mm256_set1_ps(0.999999f), b = _mm256_set1_ps(1e-7f);
-  for (long it = 0; it < iters; ++it)
-    for (int i = 0; i < kAcc; ++i) acc[i] = _mm256_fmadd_ps(acc[i], a, b);
-  __m256 s = acc[0];
-  for (int i = 1; i < kAcc; ++i) s = _mm256_add_ps(s, acc[i]);
-  benchmark::DoNotOptimize(s);
-  return 2.0 * 8 * kAcc * static_cast<double>(iters);
-}
-double fma_flops(long iters) {
-  return __builtin_cpu_supports("avx512f") ? fma512(iters) : fma256(iters);
-}
-double peak_gflops() {
-  static double peak = 0;
-  if (peak > 0) return peak;
-  for (int r = 0; r < 5; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const double f = fma_flops(2'000'000);
-    peak = std::max(peak, f / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e-9);
-  }
-  return peak;
-}
-
-void set_threads(benchmark::State& state, int threads) {
-#ifdef _OPENMP
-  (void)state;
-  Eigen::setNbThreads(threads);
-#else
-  if (threads > 1) state.SkipWithError("built without OpenMP: link synthrl::openmp");
-#endif
-}
+using bench::set_threads;
+double peak_gflops() { return bench::peak_gflops(bench::Isa::kNative); }
+double fma_flops(long iters) { return bench::run_peak(bench::Isa::kNative, iters); }
 
 // Matrix-product FLOPs of one forward of a GPT stack over N tokens in B sequences of T.
 double stack_forward_flops(double N, double B, double T, double C, double layers, double inner) {
