@@ -190,7 +190,7 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
       .set("final_loss", run.rows().empty() ? std::nan("") : synthrl::RunDir::value(run.rows().back(), "loss"))
       .set("updates", pre.updates())
       .set("seconds", secs());
-  synthrl::detail::write_text_atomic(run.summary_path(), summary.dump(2) + "\n");
+  synthrl::write_file_atomic(run.summary_path().string(), summary.dump(2) + "\n");
   nlohmann::json j;
   j["run_dir"] = o.out;
   j["updates"] = pre.updates();

@@ -105,8 +105,8 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
     cql["seeds"] = seeds;
     dt["seeds"] = seeds;
     const fs::path cql_file = dir / "cql.sweep.json", dt_file = dir / "dt.sweep.json";
-    synthrl::detail::write_text_atomic(cql_file, cql.dump(2) + "\n");
-    synthrl::detail::write_text_atomic(dt_file, dt.dump(2) + "\n");
+    synthrl::write_file_atomic(cql_file.string(), cql.dump(2) + "\n");
+    synthrl::write_file_atomic(dt_file.string(), dt.dump(2) + "\n");
     auto sweep = [&](const fs::path& f) {
       std::vector<std::string> args;
       if (ctx.quiet) args.push_back("--quiet");
@@ -139,7 +139,7 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
                              log);
       report << "![" << name << " learning curves](" << sub << "_curves.png)\n\n";
     }
-    synthrl::detail::write_text_atomic(dir / "report.md", report.str());
+    synthrl::write_file_atomic((dir / "report.md").string(), report.str());
     std::ostringstream index;
     index << "# synthrl demo\n\n"
           << "- [report.md](report.md): tables (final and best normalised score, mean ± std over seeds)\n"
@@ -150,7 +150,7 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
           << "- `runs/<algo>/<dataset>/<variant>/seed<k>/`: one run directory per cell (config.json, progress.csv, "
              "checkpoint.h5, summary.json, log.txt); `runs/<algo>/_pretrain/<hash>/`: shared pre-training runs\n"
           << "- [log.txt](log.txt): every command the demo ran\n";
-    synthrl::detail::write_text_atomic(dir / "index.md", index.str());
+    synthrl::write_file_atomic((dir / "index.md").string(), index.str());
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!ctx.quiet) std::cerr << "\n" << report.str() << "[demo] done in " << static_cast<int>(secs) << " s; open "
                               << (dir / "index.md").string() << "\n";

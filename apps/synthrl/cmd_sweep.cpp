@@ -48,7 +48,7 @@ bool run_cell(const SweepCell& c, int threads) {
   synthrl::JsonObject cell;
   cell.set("dataset", c.dataset).set("variant", c.variant).set("seed", c.seed).set("index", static_cast<std::int64_t>(c.index));
   if (c.has_pretrain) cell.set("pretrain", c.pretrain.dir.string());
-  synthrl::detail::write_text_atomic(c.dir / "cell.json", cell.dump(2) + "\n");
+  synthrl::write_file_atomic((c.dir / "cell.json").string(), cell.dump(2) + "\n");
   if (c.has_pretrain) {
     fs::create_directories(c.pretrain.dir);
     FileLock lock(c.pretrain.dir.string() + ".lock");
@@ -127,7 +127,7 @@ void setup(CLI::App& parent, Context& ctx) {
     }
     if (!o->slurm.empty()) {
       fs::create_directories(plan.out / "slurm");  // Slurm does not create --output directories
-      synthrl::detail::write_text_atomic(o->slurm, slurm_script(plan, o->file, o->threads));
+      synthrl::write_file_atomic(o->slurm, slurm_script(plan, o->file, o->threads));
       fs::permissions(o->slurm, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
       ctx.emit({{"slurm", o->slurm}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
       return;

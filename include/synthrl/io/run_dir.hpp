@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/io/atomic_file.hpp"
 #include "synthrl/io/json_writer.hpp"
 
 namespace synthrl {
@@ -28,26 +29,6 @@ struct ProgressRow {
   double seconds = 0.0;
   std::vector<std::pair<std::string, double>> values;  ///< named metrics, in column order
 };
-
-namespace detail {
-/// Writes `text` to `path` through `<path>.tmp` + rename.
-inline void write_text_atomic(const std::filesystem::path& path, std::string_view text) {
-  const auto tmp = std::filesystem::path(path.string() + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail<IoError>("RunDir::write", "cannot open " + tmp.string() + " for writing");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) fail<IoError>("RunDir::write", "write failed for " + tmp.string());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    fail<IoError>("RunDir::write", "cannot rename into " + path.string());
-  }
-}
-}  // namespace detail
 
 class RunDir {
  public:
@@ -72,7 +53,7 @@ class RunDir {
   std::filesystem::path summary_path() const { return dir_ / "summary.json"; }
 
   void write_config(const JsonObject& config) const {
-    detail::write_text_atomic(config_path(), config.dump(2) + "\n");
+    write_file_atomic(config_path().string(), config.dump(2) + "\n");
   }
 
   /// Rows so far (read back on resume).
@@ -115,7 +96,7 @@ class RunDir {
         .set("evaluations", static_cast<std::int64_t>(rows_.size()))
         .set("updates", updates)
         .set("seconds", seconds);
-    detail::write_text_atomic(summary_path(), extra.dump(2) + "\n");
+    write_file_atomic(summary_path().string(), extra.dump(2) + "\n");
   }
 
   static double value(const ProgressRow& r, std::string_view column) {
@@ -145,7 +126,7 @@ class RunDir {
         os << '\n';
       }
     }
-    detail::write_text_atomic(progress_path(), os.str());
+    write_file_atomic(progress_path().string(), os.str());
   }
 
   std::vector<ProgressRow> read_progress() const {

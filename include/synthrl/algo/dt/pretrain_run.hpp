@@ -177,7 +177,7 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
       .set("updates", res.updates)
       .set("seconds", res.seconds)
       .set("checkpoint", run.checkpoint_path().string());
-  detail::write_text_atomic(run.summary_path(), summary.dump(2) + "\n");
+  write_file_atomic(run.summary_path().string(), summary.dump(2) + "\n");
   return res;
 }
 
