@@ -39,7 +39,9 @@ inline pid_t spawn(const std::vector<std::string>& args, const fs::path& log, bo
   posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (!keep_stderr) posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+  // /proc/self/exe is resolved in the child, a copy of this process: it runs this very program
+  // even if its file was replaced (rebuilt) meanwhile.
+  const int rc = posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) synthrl::fail<synthrl::IoError>("synthrl", "cannot start " + exe);
   return pid;
