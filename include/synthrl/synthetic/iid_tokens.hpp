@@ -13,7 +13,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <thread>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
@@ -24,6 +23,7 @@
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/softmax.hpp"
+#include "synthrl/synthetic/detail/threads.hpp"
 
 namespace synthrl {
 
@@ -105,14 +105,7 @@ class IidTokens {
         }
       }
     };
-    const int T = static_cast<int>(std::min<Index>(cfg_.threads, units));
-    if (T <= 1) {
-      work(0);
-      return;
-    }
-    std::vector<std::thread> pool;
-    for (int t = 0; t < T; ++t) pool.emplace_back(work, t);
-    for (auto& th : pool) th.join();
+    detail::run_threads(cfg_.threads, units, work);
   }
 
   /// Streaming: fills out.rows() sequences, continuing where the last call stopped. out: (N, L)

@@ -23,7 +23,6 @@
 #include <cstdint>
 #include <limits>
 #include <span>
-#include <thread>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
@@ -36,6 +35,7 @@
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/row_store.hpp"
 #include "synthrl/synthetic/softmax.hpp"
+#include "synthrl/synthetic/detail/threads.hpp"
 
 namespace synthrl {
 
@@ -166,14 +166,7 @@ class SyntheticMdp {
         trajectory(j, s.data() + off, a.data() + off, s2.data() + off, thread);
       }
     };
-    const int T = static_cast<int>(std::min<Index>(cfg_.threads, count));
-    if (T <= 1) {
-      work(0);
-      return;
-    }
-    std::vector<std::thread> pool;
-    for (int t = 0; t < T; ++t) pool.emplace_back(work, t);
-    for (auto& th : pool) th.join();
+    detail::run_threads(cfg_.threads, count, work);
   }
 
   /// Streaming: the next `s.size()` transitions (wrapping around after the last trajectory).
