@@ -34,7 +34,6 @@
 #include <limits>
 #include <span>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
