@@ -12,6 +12,7 @@ option(SYNTHRL_BUILD_APPS "Build the synthrl program" ${PROJECT_IS_TOP_LEVEL})
 option(SYNTHRL_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
 option(SYNTHRL_WERROR "Treat warnings of project code as errors" OFF)
 option(SYNTHRL_SANITIZE "Build project code with ASan + UBSan" OFF)
+option(SYNTHRL_NATIVE "Compile synthrl's own programs (apps, tests, benchmarks, examples) for this CPU" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
@@ -35,6 +36,14 @@ add_library(synthrl_dev_flags INTERFACE)
 target_compile_options(synthrl_dev_flags INTERFACE -Wall -Wextra -Wpedantic
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${SYNTHRL_WERROR}>:-Werror>)
+# Native code: AVX2/AVX-512 + FMA kernels in Eigen's products (3-4x the SSE2 baseline). Floating
+# point contraction stays off so scalar code (the bit-exact generators) rounds as in numpy.
+# GCC < 13 warns falsely inside its own AVX-512 headers (GCC bug 105593) and Eigen's packet code.
+if(SYNTHRL_NATIVE)
+  set(_old_gcc "$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>")
+  target_compile_options(synthrl_dev_flags INTERFACE -march=native -ffp-contract=off
+    $<${_old_gcc}:-Wno-uninitialized -Wno-maybe-uninitialized>)
+endif()
 if(SYNTHRL_SANITIZE)
   target_compile_options(synthrl_dev_flags INTERFACE -fsanitize=address,undefined
     -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
