@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "gnuplot.hpp"
 #include "runs.hpp"
 #include "synthrl/eval/report.hpp"
 #include "synthrl/io/run_dir.hpp"
@@ -109,9 +110,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
   cmd->callback([o, &ctx] {
     namespace fs = std::filesystem;
     const fs::path out(o->out);
-    const std::string ext = out.extension().string();
-    if (ext != ".png" && ext != ".svg")
-      synthrl::fail<synthrl::InvalidArgument>("synthrl plot", "--out extension", ext, ".png or .svg");
+    (void)synthrl::app::gnuplot_terminal(out, 1, 1, "synthrl plot");  // reject bad extensions first
     // curves[dataset][variant][update] -> values over seeds
     std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
     for (const auto& r : find_runs(o->dirs, "progress.csv")) {
@@ -132,10 +131,9 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     std::ostringstream gp;
     const std::size_t panels = curves.size();
     const std::size_t cols = panels < 3 ? panels : 3, rows = (panels + cols - 1) / cols;
-    const fs::path tmp = dir / (out.stem().string() + ".tmp" + ext);
-    gp << "set terminal " << (ext == ".png" ? "pngcairo" : "svg") << " size " << 480 * cols << ","
-       << 360 * rows << (ext == ".png" ? " enhanced font 'Sans,10'" : "") << "\n";
-    gp << "set output '" << tmp.string() << "'\n";
+    gp << synthrl::app::gnuplot_terminal(out, 480 * static_cast<int>(cols), 360 * static_cast<int>(rows),
+                                         "synthrl plot");
+    gp << "set output '" << synthrl::app::gnuplot_temp_output(out).string() << "'\n";
     gp << "set multiplot layout " << rows << "," << cols
        << (o->title.empty() ? "" : " title '" + o->title + "'") << "\n";
     gp << "set xlabel 'updates'\nset ylabel '" << o->column << "' noenhanced\nset key top left\nset grid\n"
@@ -161,13 +159,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     }
     gp << "unset multiplot\nset output\n";
     const fs::path script = data_dir / "plot.gp";
-    std::ofstream(script) << gp.str();
-    const std::string cmdline = "gnuplot '" + script.string() + "' 2>&1";
-    if (std::system(cmdline.c_str()) != 0 || !fs::exists(tmp)) {
-      fs::remove(tmp);
-      synthrl::fail<synthrl::IoError>("synthrl plot", "gnuplot failed (is gnuplot installed?) on " + script.string());
-    }
-    fs::rename(tmp, out);
+    synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
     ctx.emit({{"plot", out.string()}, {"panels", panels}, {"script", script.string()}});
   });
 }
