@@ -2,6 +2,12 @@
 synthrl_add_test(test_data SOURCES test_dataset.cpp LABELS data)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_data_io SOURCES test_hdf5.cpp test_formats.cpp test_fuzz.cpp LIBS synthrl::hdf5 LABELS io)
+  # Collected datasets: D4RL infos/metadata (the ARS case needs MuJoCo).
+  set(_collect_libs synthrl::hdf5)
+  if(TARGET synthrl::mujoco)
+    list(APPEND _collect_libs synthrl::mujoco)
+  endif()
+  synthrl_add_test(test_collect_d4rl SOURCES test_collect_d4rl.cpp LIBS ${_collect_libs} LABELS io)
 
   # h5py/numpy cross-check (label `python`; needs Debian's /usr/bin/python3 with numpy + h5py).
   add_executable(crosscheck_dump crosscheck_dump.cpp)

@@ -19,18 +19,30 @@
 /// policies act. The default σ = 0.05 costs about 1% of an ARS HalfCheetah policy's return
 /// (σ = 0.1 costs about 24%). Episodes end at `terminals` (the env terminated) or `timeouts` (step
 /// 1000); the last episode of a file is cut at N rows and may end with neither flag, as in D4RL.
-/// Steps also store `infos/qpos`, `infos/qvel` (float32) and `metadata/*`.
+///
+/// Keys besides the step arrays (D4RL v2 layout, see data/behaviour.hpp for the densities):
+///   infos/qpos, infos/qvel (N, nq), (N, nv) float32   every kind
+///   infos/action_log_probs (N) float32                log p(a_t | s_t) under the behaviour
+///       distribution that chose a_t; present when every row has one: not for ARS medium-replay
+///       (ARS training rollouts are deterministic perturbed policies) nor for σ = 0
+///   metadata/algorithm ('ARS' or 'scripted'), metadata/iteration (int32: the ARS iteration of the
+///       behaviour policy, 0 for scripted)              medium, expert, medium-replay
+///   metadata/policy/* (behaviour.hpp: folded linear layer, log-std, ARS normaliser;
+///       nonlinearity 'none'; output_distribution)     medium, expert
+/// random and medium-expert files carry no metadata/*, as in D4RL.
 
 #include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "synthrl/algo/ars/ars.hpp"
+#include "synthrl/data/behaviour.hpp"
 #include "synthrl/data/dataset.hpp"
 #include "synthrl/env/episode_record.hpp"
 #include "synthrl/env/registry.hpp"
@@ -117,11 +129,20 @@ class D4rlBuilder {
   [[nodiscard]] Index size() const { return n_; }
   [[nodiscard]] bool full() const { return n_ >= cap_; }
   [[nodiscard]] Index episodes() const { return episodes_; }
-  /// Appends `e` (or its first rows, when the budget ends inside it).
-  void add(const EpisodeRecord& e) {
+  /// Appends `e` (or its first rows, when the budget ends inside it). `log_probs` (length of `e`):
+  /// log p(a_t | s_t) of its actions; without them the file gets no infos/action_log_probs.
+  void add(const EpisodeRecord& e, const std::vector<double>* log_probs = nullptr) {
     if (full() || e.length() == 0) return;
     const Index take = std::min(e.length(), cap_ - n_);
     if (rows_.empty()) reserve(e);
+    if (log_probs) {
+      require(static_cast<Index>(log_probs->size()) == e.length(), "D4rlBuilder::add",
+              "log_probs size", log_probs->size(), e.length());
+      for (Index t = 0; t < take; ++t)
+        logp_.push_back(static_cast<float>((*log_probs)[static_cast<std::size_t>(t)]));
+    } else {
+      all_logp_ = false;
+    }
     for (Index t = 0; t < take; ++t) {
       const auto ts = static_cast<std::size_t>(t);
       append(obs_, e.observations.row(t));
@@ -146,8 +167,20 @@ class D4rlBuilder {
     return complete_ ? return_sum_ / static_cast<double>(complete_)
                      : std::numeric_limits<double>::quiet_NaN();
   }
-  /// The dataset with infos/qpos, infos/qvel and the given metadata.
+  /// Adds (or replaces) a `metadata/...` key of the built dataset.
+  void set_metadata(const std::string& key, NdArray value) { meta_[key] = std::move(value); }
+  /// True if every row added so far has a log-prob.
+  [[nodiscard]] bool has_log_probs() const { return all_logp_ && n_ > 0; }
+  /// The dataset with infos/qpos, infos/qvel, infos/action_log_probs (when every row has one) and
+  /// metadata/algorithm, metadata/iteration plus whatever set_metadata added.
   Dataset build(const std::string& algorithm, std::int32_t iteration) const {
+    Dataset d = build();
+    d.extras()["metadata/algorithm"] = NdArray::string(algorithm);
+    d.extras()["metadata/iteration"] = NdArray::from(std::vector<std::int32_t>{iteration}, {});
+    return d;
+  }
+  /// The same without metadata/algorithm and metadata/iteration (D4RL's random, medium-expert).
+  Dataset build() const {
     require(n_ > 0, "D4rlBuilder::build", "transitions", n_, ">= 1");
     DatasetArrays a;
     a.observations = to_mat(obs_, S_);
@@ -159,8 +192,8 @@ class D4rlBuilder {
     const auto N = static_cast<std::size_t>(n_);
     a.extras["infos/qpos"] = NdArray::from(qpos_, {N, static_cast<std::size_t>(nq_)});
     a.extras["infos/qvel"] = NdArray::from(qvel_, {N, static_cast<std::size_t>(nv_)});
-    a.extras["metadata/algorithm"] = NdArray::string(algorithm);
-    a.extras["metadata/iteration"] = NdArray::from(std::vector<std::int32_t>{iteration}, {});
+    if (has_log_probs()) a.extras["infos/action_log_probs"] = NdArray::from(logp_, {N});
+    for (const auto& [k, v] : meta_) a.extras[k] = v;
     return Dataset(std::move(a));
   }
 
@@ -186,6 +219,9 @@ class D4rlBuilder {
   double return_sum_ = 0;
   Index S_ = 0, A_ = 0, nq_ = 0, nv_ = 0;
   std::vector<float> obs_, next_, act_, rew_, qpos_, qvel_;  // row-major (N, ·)
+  std::vector<float> logp_;                                  // (N) while all_logp_
+  bool all_logp_ = true;
+  std::map<std::string, NdArray> meta_;
   std::vector<std::uint8_t> term_, tout_;
   std::vector<Index> rows_;
 };
@@ -194,6 +230,7 @@ namespace detail {
 
 /// Episodes of `policy` until `b` holds `rows` more transitions or `max_episodes` were run.
 /// An episode that does not fit is cut at the budget (`allow_cut`) or dropped (then filling stops).
+/// A LogProbPolicy's per-step log-probs go with each episode.
 template <PhysicsEnvironment E, Policy P>
 void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed,
                std::uint64_t& episode, Index max_episodes = std::numeric_limits<Index>::max(),
@@ -201,9 +238,12 @@ void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed
   const Index stop = b.size() + rows;
   for (Index k = 0; k < max_episodes && b.size() < stop && !b.full(); ++k) {
     EpisodeRecord e = record_episode(env, policy, episode_seed(seed ^ 0xc0113c7ULL, episode++));
+    std::vector<double> lp;
+    if constexpr (LogProbPolicy<P>) lp = policy.take_log_probs();
+    const bool has_lp = static_cast<Index>(lp.size()) == e.length();
     const Index room = stop - b.size();
     if (e.length() <= room) {
-      b.add(e);
+      b.add(e, has_lp ? &lp : nullptr);
       continue;
     }
     if (!allow_cut) return;
@@ -216,27 +256,10 @@ void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed
     cut.qvel = e.qvel.topRows(room);
     cut.terminals.assign(e.terminals.begin(), e.terminals.begin() + room);
     cut.timeouts.assign(e.timeouts.begin(), e.timeouts.begin() + room);
-    b.add(cut);
+    lp.resize(static_cast<std::size_t>(room));
+    b.add(cut, has_lp ? &lp : nullptr);
   }
 }
-
-/// A scripted expert that takes a uniform random action with probability ε.
-class EpsilonMix {
- public:
-  EpsilonMix(AnyPolicy expert, UniformPolicy random, double eps, std::uint64_t seed)
-      : expert_(std::move(expert)), random_(std::move(random)), eps_(eps), rng_(seed, 0x65707300) {}
-  Vec<double> operator()(const Vec<double>& obs) {
-    Vec<double> a = expert_(obs);  // always advance the expert (its noise stream)
-    return rng_.uniform() < eps_ ? random_(obs) : a;
-  }
-  void set_epsilon(double e) { eps_ = e; }
-
- private:
-  AnyPolicy expert_;
-  UniformPolicy random_;
-  double eps_;
-  Rng rng_;
-};
 
 }  // namespace detail
 

@@ -26,11 +26,10 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
   const ReferenceScores ref = reference_scores(name);
   const std::uint64_t seed = cfg.seed;
   auto mix = [&](double eps, std::uint64_t s) {
-    return EpsilonMix(make_scripted_policy(name, cfg.action_noise, s),
-                      UniformPolicy(env.action_low(), env.action_high(), s + 1), eps, s + 2);
+    return ScriptedBehaviour(name, env.action_low(), env.action_high(), cfg.action_noise, eps, s);
   };
   auto score_of = [&](double eps) {
-    EpsilonMix p = mix(eps, seed ^ 0x5c0eULL);
+    ScriptedBehaviour p = mix(eps, seed ^ 0x5c0eULL);
     return normalized_score(mean_return(run_episodes(env, p, 20, seed ^ 0xe7a1ULL)), ref);
   };
   const double expert_score = score_of(0.0);
@@ -54,27 +53,32 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
   std::uint64_t episode = 0;
   switch (cfg.kind) {
     case DatasetKind::Expert: {
-      EpsilonMix p = mix(0.0, seed);
+      ScriptedBehaviour p = mix(0.0, seed);
       fill_with(env, p, b, cfg.transitions, seed, episode);
       rep.behaviour_return = rep.expert_return;
+      for (auto& [k, v] : scripted_policy_metadata(name, cfg.action_noise, 0.0))
+        b.set_metadata(k, std::move(v));
       break;
     }
     case DatasetKind::Medium: {
-      EpsilonMix p = mix(eps_medium, seed);
+      ScriptedBehaviour p = mix(eps_medium, seed);
       fill_with(env, p, b, cfg.transitions, seed, episode);
       rep.behaviour_return = rep.medium_return;
+      for (auto& [k, v] : scripted_policy_metadata(name, cfg.action_noise, eps_medium))
+        b.set_metadata(k, std::move(v));
       break;
     }
     case DatasetKind::MediumExpert: {
-      EpsilonMix pm = mix(eps_medium, seed), pe = mix(0.0, seed + 7);
+      ScriptedBehaviour pm = mix(eps_medium, seed), pe = mix(0.0, seed + 7);
       fill_with(env, pm, b, cfg.transitions / 2, seed, episode, std::numeric_limits<Index>::max(),
                 false);
       fill_with(env, pe, b, cfg.transitions - b.size(), seed, episode);
-      break;
+      rep.target_reached = true;
+      return b.build();  // D4RL's medium-expert files carry no metadata
     }
     case DatasetKind::MediumReplay: {
       // A "learning curve": ε falls linearly from 1 to the medium ε over the file.
-      EpsilonMix p = mix(1.0, seed);
+      ScriptedBehaviour p = mix(1.0, seed);
       const double K = std::max(
           1.0, static_cast<double>(cfg.transitions) / static_cast<double>(env.max_steps()));
       while (!b.full()) {
@@ -115,6 +119,7 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
     });
 
   std::optional<LinearPolicy> medium, expert, best;
+  std::int32_t medium_it = 0, expert_it = 0, best_it = 0;  // ARS iterations behind each policy
   double best_return = -std::numeric_limits<double>::infinity();
   const auto t0 = Clock::now();
   Index it = 0;
@@ -133,9 +138,11 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
       if (ev > best_return) {
         best_return = ev;
         best = ars.policy();
+        best_it = static_cast<std::int32_t>(it + 1);
       }
       if (!medium && ev >= medium_target) {
         medium = ars.policy();
+        medium_it = static_cast<std::int32_t>(it + 1);
         rep.medium_return = ev;
         recording = false;  // the replay buffer ends at the medium policy
         if (!need_expert) {
@@ -145,6 +152,7 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
       }
       if (need_expert && ev >= target) {
         expert = ars.policy();
+        expert_it = static_cast<std::int32_t>(it + 1);
         rep.expert_return = ev;
         ++it;
         break;
@@ -160,18 +168,21 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
   rep.ars_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!medium) {
     medium = best;
+    medium_it = best_it;
     rep.medium_return = best_return;
     rep.target_reached = false;
   }
   if (need_expert && !expert) {
     expert = best;
+    expert_it = best_it;
     rep.expert_return = best_return;
     rep.target_reached = false;
   }
   if (cfg.kind == DatasetKind::MediumReplay) {
     rep.behaviour_return = rep.medium_return;
     rep.medium_policy = *medium;
-    return b.build("ARS", static_cast<std::int32_t>(it));
+    // The replay buffer of the run up to the medium policy (its iteration).
+    return b.build("ARS", medium_it);
   }
   E& env = ars.env();
   std::uint64_t episode = 0;
@@ -181,24 +192,32 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
     expert->set_action_noise(cfg.action_noise, cfg.seed ^ 0xe11ULL);
     rep.expert_policy = *expert;
   }
+  LoggedLinearPolicy lm(*medium);
+  std::optional<LoggedLinearPolicy> le;
+  if (expert) le.emplace(*expert);
+  auto policy_metadata = [&](const LinearPolicy& p) {
+    for (auto& [k, v] : linear_policy_metadata(p)) b.set_metadata(k, std::move(v));
+  };
   switch (cfg.kind) {
     case DatasetKind::Medium:
-      fill_with(env, *medium, b, cfg.transitions, cfg.seed, episode);
+      fill_with(env, lm, b, cfg.transitions, cfg.seed, episode);
       rep.behaviour_return = rep.medium_return;
-      break;
+      policy_metadata(*medium);
+      return b.build("ARS", medium_it);
     case DatasetKind::Expert:
-      fill_with(env, *expert, b, cfg.transitions, cfg.seed, episode);
+      fill_with(env, *le, b, cfg.transitions, cfg.seed, episode);
       rep.behaviour_return = rep.expert_return;
-      break;
+      policy_metadata(*expert);
+      return b.build("ARS", expert_it);
     case DatasetKind::MediumExpert:
-      fill_with(env, *medium, b, cfg.transitions / 2, cfg.seed, episode,
+      fill_with(env, lm, b, cfg.transitions / 2, cfg.seed, episode,
                 std::numeric_limits<Index>::max(), false);
-      fill_with(env, *expert, b, cfg.transitions - b.size(), cfg.seed, episode);
-      break;
+      fill_with(env, *le, b, cfg.transitions - b.size(), cfg.seed, episode);
+      return b.build();  // D4RL's medium-expert files carry no metadata
     default:
       break;
   }
-  return b.build("ARS", static_cast<std::int32_t>(it));
+  fail<LogicError>("collect_dataset", "unexpected dataset kind " + rep.kind);
 }
 
 }  // namespace detail
@@ -228,11 +247,11 @@ Dataset collect_dataset(Factory make, std::string_view env_name, const CollectCo
   std::optional<Dataset> d;
   if (cfg.kind == DatasetKind::Random) {
     E env = make();
-    UniformPolicy p(env.action_low(), env.action_high(), cfg.seed);
+    LoggedUniformPolicy p(env.action_low(), env.action_high(), cfg.seed);
     D4rlBuilder b(cfg.transitions);
     std::uint64_t episode = 0;
     detail::fill_with(env, p, b, cfg.transitions, cfg.seed, episode);
-    d.emplace(b.build("uniform", 0));
+    d.emplace(b.build());  // D4RL's random files carry no metadata
   } else if (!env_info(name).needs_mujoco) {
     E env = make();
     d.emplace(detail::collect_scripted(env, name, cfg, rep));
