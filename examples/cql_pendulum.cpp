@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "../tests/cql/pendulum_data.hpp"
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
+#include "synthrl/data/scripted_dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/synthetic/mdp.hpp"
@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
     eval_every = 20;
     eval_episodes = 1;
   }
-  const Dataset ds = cqltest::pendulum_dataset(episodes, seed + 1000, 1.0);
+  const Dataset ds = scripted_expert_dataset("pendulum", episodes, seed + 1000, 1.0);
 #ifdef SYNTHRL_HAVE_HDF5
   if (!write_dataset.empty()) write_d4rl(write_dataset, ds);
 #endif
