@@ -3,44 +3,11 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <catch2/catch.hpp>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "../support/alloc_counter.hpp"
 #include "optim_test_util.hpp"
 #include "synthrl/optim/adam.hpp"
 #include "synthrl/optim/clip.hpp"
 #include "synthrl/optim/schedule.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-}
-
-namespace {
-void* counted_alloc(std::size_t n) noexcept {
-  ++g_allocs;
-  return std::malloc(n == 0 ? 1 : n);
-}
-}  // namespace
-
-// Every non-aligned form is replaced, so no block crosses between our malloc/free and the
-// sanitizer's allocator.
-void* operator new(std::size_t n) {
-  if (void* p = counted_alloc(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (void* p = counted_alloc(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 using namespace synthrl;
 
@@ -57,7 +24,7 @@ TEST_CASE("Adam/AdamW: step, schedules and clipping allocate nothing", "[optim]"
   adam.step();  // warm-up
   const Mat<float> before = m.w;
 
-  const long start = g_allocs.load();
+  const long start = alloc_counter::count();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 1; k < 4; ++k) {
     optim_test::set_grads(ps, k);
@@ -69,6 +36,6 @@ TEST_CASE("Adam/AdamW: step, schedules and clipping allocate nothing", "[optim]"
     tw.zero_grad();
   }
   Eigen::internal::set_is_malloc_allowed(true);
-  CHECK(g_allocs.load() - start == 0);
+  CHECK(alloc_counter::count() - start == 0);
   CHECK_FALSE(m.w.isApprox(before));  // the steps did work
 }
