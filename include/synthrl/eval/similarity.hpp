@@ -25,6 +25,7 @@
 #include <map>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
@@ -147,12 +148,13 @@ inline std::string similarity_group_name(std::string_view tensor, SimilarityGrou
   return std::string(dot == std::string_view::npos ? tensor : tensor.substr(0, dot));
 }
 
-/// Cosines of the tensors that `before` and `after` share by name (see the file comment).
+/// Cosines of the tensors that `before` and `after` share by name (see the file comment), one
+/// per group `group_of(tensor name)` (groups in order of first appearance in `after`).
 /// Throws InvalidArgument when a shared name has two shapes or when nothing is shared.
-template <class T>
+template <class T, class GroupOf>
+  requires std::is_invocable_r_v<std::string, GroupOf&, std::string_view>
 WeightComparison weight_similarity(const std::vector<ParamRef<T>>& before,
-                                   const std::vector<ParamRef<T>>& after,
-                                   SimilarityGroup group = SimilarityGroup::kLayer) {
+                                   const std::vector<ParamRef<T>>& after, GroupOf&& group_of) {
   constexpr const char* kWhere = "weight_similarity";
   std::map<std::string, const ParamRef<T>*, std::less<>> by_name;
   for (const ParamRef<T>& p : before) {
@@ -176,7 +178,7 @@ WeightComparison weight_similarity(const std::vector<ParamRef<T>>& before,
                             shape_str(q.rows, q.cols));
     if (!used.emplace(q.name, true).second)
       fail<InvalidArgument>(kWhere, "tensor name '" + q.name + "' appears twice in 'after'");
-    const std::string g = similarity_group_name(q.name, group);
+    const std::string g = group_of(std::string_view(q.name));
     if (!acc.contains(g)) order.push_back(g);
     acc[g].add(p.value, q.value, q.size());
     ++count[g];
@@ -188,6 +190,15 @@ WeightComparison weight_similarity(const std::vector<ParamRef<T>>& before,
   for (const std::string& g : order)
     out.rows.push_back({g, acc[g].cosine(), acc[g].size, count[g]});
   return out;
+}
+
+/// `weight_similarity` grouped by tensor, layer or all (`similarity_group_name`).
+template <class T>
+WeightComparison weight_similarity(const std::vector<ParamRef<T>>& before,
+                                   const std::vector<ParamRef<T>>& after,
+                                   SimilarityGroup group = SimilarityGroup::kLayer) {
+  return weight_similarity(before, after,
+                           [group](std::string_view n) { return similarity_group_name(n, group); });
 }
 
 /// `weight_similarity` of two modules' parameters (collected with `collect_params`).
