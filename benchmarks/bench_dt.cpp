@@ -88,6 +88,7 @@ void BM_DtUpdate_Step(benchmark::State& state) {
   DtTrainConfig tc;
   tc.batch = B;
   tc.context = K;
+  tc.threads = static_cast<int>(state.range(3));
   AdamW<float> opt = make_dt_optimizer(model, tc);
   DtTrainer<PretrainedDt<float>> trainer(model, opt, tc);
   trainer.step(data);  // warm-up: sizes every buffer

@@ -2,7 +2,9 @@
 // weighting, trainer determinism, evaluation, transfer and bad input.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "synthrl/algo/dt/evaluate.hpp"
@@ -11,6 +13,7 @@
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
 #include "synthrl/env/pendulum.hpp"
+#include "synthrl/nn/dropout.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 
 using namespace synthrl;
@@ -266,4 +269,64 @@ TEST_CASE("DecisionTransformer: timesteps outside the table are out of range", "
   wrong.timesteps = {0, 1};
   wrong.mask.setOnes();
   CHECK_THROWS_AS(m.forward(wrong), InvalidArgument);
+}
+
+TEST_CASE("Dropout lanes: two lanes draw exactly the single-lane mask and end at the same Rng state",
+          "[dt][threads]") {
+  Mat<double> x = Mat<double>::Ones(5 * 4, 3);  // 5 sequences x 4 rows, sequence-major
+  Rng one(7, 1);
+  Dropout<double> d(0.3);
+  d.train(one);
+  const Mat<double> full = d.forward(x);
+  Rng a(7, 1), b(7, 1);
+  Dropout<double> d0(0.3), d1(0.3);
+  d0.train(a, SequenceLane{0, 2, 3});
+  d1.train(b, SequenceLane{2, 3, 0});
+  const Mat<double> m0 = d0.forward(x.topRows(8)), m1 = d1.forward(x.bottomRows(12));
+  CHECK(m0 == full.topRows(8));
+  CHECK(m1 == full.bottomRows(12));
+  const std::uint64_t next = one.bits();
+  CHECK(a.bits() == next);
+  CHECK(b.bits() == next);
+  Dropout<double> bad(0.3);
+  Rng r;
+  bad.train(r, SequenceLane{0, 7, 0});
+  CHECK_THROWS_AS(bad.forward(x), InvalidArgument);  // 60 elements are not 7 equal sequences
+  CHECK_THROWS_AS(bad.train(r, SequenceLane{-1, 1, 0}), InvalidArgument);
+}
+
+TEST_CASE("DtTrainer: 2 threads (a replica on half the batch) match 1 thread to rounding", "[dt][threads]") {
+  const Toy toy;
+  const auto d = toy.data();
+  auto run = [&](int threads) {
+    Rng rng(1);
+    PretrainedDt<double> m(tiny_model(2, 1), rng);
+    DtTrainConfig tc;
+    tc.batch = 5;  // odd: halves of 2 and 3 sequences
+    tc.context = 3;
+    tc.warmup = 2;
+    tc.lr = 1e-2;
+    tc.seed = 11;
+    tc.threads = threads;
+    AdamW<double> opt = make_dt_optimizer(m, tc);
+    DtTrainer<PretrainedDt<double>> t(m, opt, tc);
+    std::vector<double> losses;
+    for (int k = 0; k < 4; ++k) losses.push_back(t.step(d));
+    std::vector<double> flat;
+    for (const auto& p : collect_params<double>(m))
+      for (Index i = 0; i < p.size(); ++i) flat.push_back(p.value[i]);
+    losses.push_back(static_cast<double>(t.dropout_rng().bits() >> 11));
+    return std::pair{losses, flat};
+  };
+  const auto [l1, p1] = run(1);
+  const auto [l2, p2] = run(2);
+  const auto [l2b, p2b] = run(2);
+  REQUIRE(p1.size() == p2.size());
+  for (std::size_t k = 0; k < l1.size(); ++k) CHECK(l2[k] == Approx(l1[k]).epsilon(1e-12));
+  double worst = 0;
+  for (std::size_t i = 0; i < p1.size(); ++i)
+    worst = std::max(worst, std::abs(p1[i] - p2[i]) / std::max(1e-3, std::abs(p1[i])));
+  CHECK(worst < 1e-10);
+  CHECK(p2 == p2b);  // a fixed thread count is bit-reproducible
+  CHECK(l2 == l2b);
 }

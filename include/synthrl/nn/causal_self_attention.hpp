@@ -108,9 +108,9 @@ class CausalSelfAttention {
   }
 
   /// Dropout mode (see dropout.hpp): train(rng) borrows rng, eval() is deterministic.
-  void train(Rng& rng) {
-    attn_drop_.train(rng);
-    resid_drop_.train(rng);
+  void train(Rng& rng, SequenceLane lane = {}) {
+    attn_drop_.train(rng, lane);
+    resid_drop_.train(rng, lane);
   }
   void eval() {
     attn_drop_.eval();

@@ -9,14 +9,28 @@
 ///
 /// Mode: modules start in eval mode. `train(rng)` switches to training and borrows `rng`
 /// (the caller keeps it alive and checkpoints it); `eval()` switches back.
+///
+/// Lanes (data parallelism over sequences): every tensor a model drops out is sequence-major,
+/// i.e. the same number of elements per sequence. A lane that owns sequences [b0, b0 + own) of
+/// a batch of b0 + own + after skips the b0 * (size / own) draws of the sequences before it and
+/// the after * (size / own) draws after it, so each element gets the draw it gets without lanes
+/// and every lane's Rng ends where the single-lane Rng ends.
 
+#include <cmath>
 #include <concepts>
+#include <cstdint>
+#include <string>
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 
 namespace synthrl {
+
+/// The sequences of a batch one lane works on: `before` | `own` | `after` (counts).
+struct SequenceLane {
+  Index before = 0, own = 1, after = 0;
+};
 
 /// Dropout with probability p in [0, 1).
 /// @tparam T floating-point scalar (`std::floating_point`).
@@ -27,8 +41,16 @@ class Dropout {
     require(p >= 0.0 && p < 1.0, "Dropout::Dropout", "p", p, "in [0, 1)");
   }
 
-  /// Training mode with noise from `rng` (borrowed, not owned).
-  void train(Rng& rng) { rng_ = &rng; }
+  /// Training mode with noise from `rng` (borrowed, not owned), for the sequences of `lane`.
+  void train(Rng& rng, SequenceLane lane = {}) {
+    if (lane.before < 0 || lane.own < 1 || lane.after < 0)
+      fail<InvalidArgument>("Dropout::train", "lane (before, own, after)",
+                            "(" + std::to_string(lane.before) + ", " + std::to_string(lane.own) + ", " +
+                                std::to_string(lane.after) + ")",
+                            "before >= 0, own >= 1, after >= 0");
+    rng_ = &rng;
+    lane_ = lane;
+  }
   /// Evaluation mode: identity.
   void eval() { rng_ = nullptr; }
   bool training() const { return rng_ != nullptr; }
@@ -43,9 +65,18 @@ class Dropout {
       return y_;
     }
     mask_.resize(x.rows(), x.cols());
+    const Index n = mask_.size();
+    if (n % lane_.own != 0)
+      fail<InvalidArgument>("Dropout::forward", "elements", n,
+                            "a multiple of the lane's " + std::to_string(lane_.own) + " sequences");
+    const auto per = static_cast<std::uint64_t>(n / lane_.own);
     const T scale = static_cast<T>(1.0 / (1.0 - p_));
+    // u >= p  <=>  (bits >> 11) >= ceil(p * 2^53): the uniform's 53-bit integer, no conversion.
+    const auto threshold = static_cast<std::uint64_t>(std::ceil(p_ * 9007199254740992.0));
     T* m = mask_.data();
-    for (Index i = 0; i < mask_.size(); ++i) m[i] = rng_->uniform() >= p_ ? scale : T(0);
+    if (lane_.before > 0) rng_->discard(static_cast<std::uint64_t>(lane_.before) * per);
+    for (Index i = 0; i < n; ++i) m[i] = (rng_->bits() >> 11) >= threshold ? scale : T(0);
+    if (lane_.after > 0) rng_->discard(static_cast<std::uint64_t>(lane_.after) * per);
     y_ = x.cwiseProduct(mask_);
     used_mask_ = true;
     return y_;
@@ -76,6 +107,7 @@ class Dropout {
  private:
   double p_ = 0.0;
   Rng* rng_ = nullptr;
+  SequenceLane lane_;
   bool used_mask_ = false;
   Mat<T> mask_, y_, dx_;  // (N, C)
 };

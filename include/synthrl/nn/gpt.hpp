@@ -74,8 +74,8 @@ class GptStack {
   }
 
   /// Dropout mode for every dropout site (dropout.hpp); `rng` is borrowed.
-  void train(Rng& rng) {
-    for (auto& b : h_) b.train(rng);
+  void train(Rng& rng, SequenceLane lane = {}) {
+    for (auto& b : h_) b.train(rng, lane);
   }
   void eval() {
     for (auto& b : h_) b.eval();

@@ -93,9 +93,9 @@ class GptBlock {
   }
 
   /// Dropout mode (dropout.hpp).
-  void train(Rng& rng) {
-    attn_.train(rng);
-    drop_.train(rng);
+  void train(Rng& rng, SequenceLane lane = {}) {
+    attn_.train(rng, lane);
+    drop_.train(rng, lane);
   }
   void eval() {
     attn_.eval();

@@ -72,9 +72,10 @@ class GptLm {
   const GptLmConfig& config() const { return cfg_; }
 
   /// Dropout on (noise from `rng`, borrowed) / off.
-  void train(Rng& rng) {
-    drop_.train(rng);
-    stack_.train(rng);
+  /// Dropout mode; `lane`: the sequences this replica works on (nn/dropout.hpp).
+  void train(Rng& rng, SequenceLane lane = {}) {
+    drop_.train(rng, lane);
+    stack_.train(rng, lane);
   }
   void eval() {
     drop_.eval();

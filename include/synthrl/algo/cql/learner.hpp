@@ -34,7 +34,7 @@
 #include "synthrl/algo/cql/actor.hpp"
 #include "synthrl/algo/cql/config.hpp"
 #include "synthrl/algo/cql/critic.hpp"
-#include "synthrl/algo/cql/detail/two_lane.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/algo/cql/policies.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"

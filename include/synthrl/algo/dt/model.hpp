@@ -77,9 +77,10 @@ class DecisionTransformer {
 
   const DtModelConfig& config() const { return cfg_; }
 
-  void train(Rng& rng) {
-    drop_.train(rng);
-    stack_.train(rng);
+  /// Dropout mode; `lane`: the sequences this replica works on (nn/dropout.hpp).
+  void train(Rng& rng, SequenceLane lane = {}) {
+    drop_.train(rng, lane);
+    stack_.train(rng, lane);
   }
   void eval() {
     drop_.eval();

@@ -7,20 +7,30 @@
 ///   L      = loss(p, batch.actions, batch.mask)                   masked MSE by default
 ///   grads  = dL/dθ;  clip to global norm 0.25;  lr_k = lr * schedule(k);  AdamW step
 ///
+/// Threads: with threads = 2 the batch is split into two halves of sequences; a replica of the
+/// model (given the current weights at the start of every step) runs the second half on a
+/// second lane and the gradients are summed. Dropout masks, the batch and the loss are those
+/// of one lane (nn/dropout.hpp, lanes); only the weight-gradient sums (over rows) are added in
+/// another order, so 1 and 2 threads agree to float rounding, and a fixed thread count is
+/// bit-reproducible.
+///
 /// The optimiser is built by `make_dt_optimizer`: torch AdamW on every parameter (the
 /// reference's "LM parameter group" exemption never fires, REFERENCE.md section 3 QUIRK) and,
 /// when `double_update_timestep` is set, the timestep table listed twice so it receives two
 /// AdamW updates per step like the pre-trained `wpe` in the reference.
 
 #include <cmath>
+#include <algorithm>
 #include <concepts>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "synthrl/algo/dt/batch.hpp"
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/losses.hpp"
@@ -42,8 +52,10 @@ struct DtTrainConfig {
   double clip_norm = 0.25;
   bool double_update_timestep = true;  ///< reference quirk for the pre-trained wpe
   std::uint64_t seed = 0;
+  int threads = 1;                   ///< 1, or 2 lanes splitting the batch (see file header)
 
   void validate(const char* where) const {
+    require(threads == 1 || threads == 2, where, "threads", threads, "1 or 2");
     require(batch >= 1, where, "batch", batch, ">= 1");
     require(context >= 1, where, "context", context, ">= 1");
     check_positive(where, "lr", lr);
@@ -106,7 +118,13 @@ class DtTrainer {
         sampler_(sampler),
         schedule_(LrSchedule::warmup_constant(cfg.warmup)),
         params_(collect_params<T>(model)),
-        dropout_rng_(cfg.seed, kDtDropoutStream) {}
+        dropout_rng_(cfg.seed, kDtDropoutStream),
+        lanes_(cfg_.threads) {
+    if (cfg_.threads == 2) {
+      replica_.emplace(model_);
+      replica_params_ = collect_params<T>(*replica_);
+    }
+  }
 
   /// One update (the `updates()`-th, 0-based) on a freshly sampled batch. Returns its loss.
   T step(const DtTrajectories<T>& data) {
@@ -122,20 +140,22 @@ class DtTrainer {
   /// One update on a given batch. Returns its loss (before the update).
   T step(const DtBatch<T>& batch) {
     const std::int64_t k = opt_.steps();
-    model_.train(dropout_rng_);
-    model_.zero_grad();
-    const Mat<T>& pred = model_.forward(batch);
-    const T loss = loss_(pred, batch.actions, batch.mask, dpred_);
-    if (!std::isfinite(static_cast<double>(loss))) {
-      model_.eval();
-      fail<NumericalError>("DtTrainer::step", "loss at update " + std::to_string(k), loss,
-                           "a finite number");
+    const bool split = replica_ && batch.B >= 2;
+    T loss;
+    if (!split) {
+      model_.train(dropout_rng_);
+      model_.zero_grad();
+      const Mat<T>& pred = model_.forward(batch);
+      loss = checked_loss(pred, batch, k);
+      model_.backward(dpred_);
+    } else {
+      loss = split_forward_backward(batch, k);
     }
-    model_.backward(dpred_);
     last_grad_norm_ = clip_grad_norm(params_, cfg_.clip_norm);
     apply_schedule(opt_, schedule_, cfg_.lr, k);
     opt_.step();
     model_.eval();
+    if (replica_) replica_->eval();
     return loss;
   }
 
@@ -147,6 +167,54 @@ class DtTrainer {
   const DtBatch<T>& last_batch() const { return batch_; }
 
  private:
+  T checked_loss(const Mat<T>& pred, const DtBatch<T>& batch, std::int64_t k) {
+    const T loss = loss_(pred, batch.actions, batch.mask, dpred_);
+    if (!std::isfinite(static_cast<double>(loss))) {
+      model_.eval();
+      if (replica_) replica_->eval();
+      fail<NumericalError>("DtTrainer::step", "loss at update " + std::to_string(k), loss,
+                           "a finite number");
+    }
+    return loss;
+  }
+
+  // Lane 0: sequences [0, B0) on the model; lane 1: [B0, B) on the replica. The loss is taken
+  // over the whole batch, so it and dL/dpred are those of one lane.
+  T split_forward_backward(const DtBatch<T>& batch, std::int64_t k) {
+    const detail::EigenSingleThread single;  // the lanes are the parallelism
+    const Index B = batch.B, K = batch.K, B0 = B / 2, B1 = B - B0;
+    for (std::size_t i = 0; i < params_.size(); ++i)  // the replica gets the current weights
+      replica_params_[i].flat_value() = params_[i].flat_value();
+    slice(batch, 0, B0, half_[0]);
+    slice(batch, B0, B1, half_[1]);
+    replica_rng_ = dropout_rng_;
+    model_.train(dropout_rng_, SequenceLane{0, B0, B1});
+    replica_->train(replica_rng_, SequenceLane{B0, B1, 0});
+    const Mat<T>* pred[2] = {nullptr, nullptr};
+    lanes_.run([&] { model_.zero_grad(); pred[0] = &model_.forward(half_[0]); },
+               [&] { replica_->zero_grad(); pred[1] = &replica_->forward(half_[1]); });
+    pred_.resize(B * K, pred[0]->cols());
+    pred_.topRows(B0 * K) = *pred[0];
+    pred_.bottomRows(B1 * K) = *pred[1];
+    const T loss = checked_loss(pred_, batch, k);
+    lanes_.run([&] { model_.backward(dpred_.topRows(B0 * K)); },
+               [&] { replica_->backward(dpred_.bottomRows(B1 * K)); });
+    for (std::size_t i = 0; i < params_.size(); ++i)
+      params_[i].flat_grad() += replica_params_[i].flat_grad();
+    return loss;
+  }
+
+  // out = sequences [b0, b0 + n) of `in`.
+  static void slice(const DtBatch<T>& in, Index b0, Index n, DtBatch<T>& out) {
+    const Index K = in.K, r0 = b0 * K, rows = n * K;
+    out.resize(n, K, in.states.cols(), in.actions.cols());
+    out.states = in.states.middleRows(r0, rows);
+    out.actions = in.actions.middleRows(r0, rows);
+    out.rtg = in.rtg.middleRows(r0, rows);
+    out.mask = in.mask.segment(r0, rows);
+    std::copy_n(in.timesteps.begin() + r0, rows, out.timesteps.begin());
+  }
+
   Model& model_;
   AdamW<T>& opt_;
   DtTrainConfig cfg_;
@@ -158,6 +226,13 @@ class DtTrainer {
   DtBatch<T> batch_;
   Mat<T> dpred_;  // (B*K, A)
   T last_grad_norm_ = 0;
+  // threads = 2: the replica (same weights after every step), its Rng and the two half-batches.
+  detail::TwoLane lanes_;
+  std::optional<Model> replica_;
+  std::vector<ParamRef<T>> replica_params_;
+  Rng replica_rng_;
+  DtBatch<T> half_[2];
+  Mat<T> pred_;  // (B*K, A) both lanes' predictions
 };
 
 }  // namespace synthrl

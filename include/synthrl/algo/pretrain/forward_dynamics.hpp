@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "synthrl/algo/cql/critic.hpp"
-#include "synthrl/algo/cql/detail/two_lane.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/optim/adam.hpp"

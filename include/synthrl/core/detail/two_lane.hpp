@@ -1,0 +1,143 @@
+#pragma once
+/// @file core/detail/two_lane.hpp
+/// Runs two tasks in parallel on a persistent worker thread (or in sequence with one lane).
+/// `run(f0, f1)` executes f0 on the calling thread and f1 on the worker, then waits; no
+/// allocation per call (the task is passed as a pointer plus a trampoline). An exception in
+/// either task is rethrown in the caller after both finished.
+/// Hand-over: a task generation counter in an atomic; each side spins for up to ~50 us before
+/// sleeping on it (futex), so the many short tasks of one update are not delayed by wake-ups.
+/// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner, the pre-trainer and the DT trainer
+/// around each update) makes Eigen's own products single-threaded for that time and restores
+/// the previous setting afterwards. This matters only when Eigen is built with OpenMP
+/// (synthrl::openmp): lanes then never oversubscribe the cores, and every product sums in the
+/// same order whatever the lane count.
+
+#include <Eigen/Core>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <exception>
+#include <thread>
+#include <utility>
+
+namespace synthrl::detail {
+
+/// RAII: Eigen products single-threaded while alive (no-op without OpenMP).
+class EigenSingleThread {
+ public:
+  EigenSingleThread() {
+#ifdef _OPENMP
+    prev_ = Eigen::nbThreads();
+    Eigen::setNbThreads(1);
+#endif
+  }
+  ~EigenSingleThread() {
+#ifdef _OPENMP
+    Eigen::setNbThreads(prev_);
+#endif
+  }
+  EigenSingleThread(const EigenSingleThread&) = delete;
+  EigenSingleThread& operator=(const EigenSingleThread&) = delete;
+
+ private:
+  [[maybe_unused]] int prev_ = 1;
+};
+
+class TwoLane {
+ public:
+  explicit TwoLane(int lanes = 2) : lanes_(lanes < 2 ? 1 : 2) {
+    if (lanes_ == 2) worker_ = std::thread([this] { loop(); });
+  }
+  TwoLane(const TwoLane&) = delete;
+  TwoLane& operator=(const TwoLane&) = delete;
+  ~TwoLane() {
+    if (worker_.joinable()) {
+      stop_.store(true, std::memory_order_relaxed);
+      posted_.fetch_add(1, std::memory_order_release);
+      posted_.notify_one();
+      worker_.join();
+    }
+  }
+
+  int lanes() const { return lanes_; }
+
+  template <class F0, class F1>
+  void run(F0&& f0, F1&& f1) {
+    if (lanes_ == 1) {
+      f0();
+      f1();
+      return;
+    }
+    task_ = static_cast<void*>(&f1);
+    call_ = [](void* p) { (*static_cast<std::remove_reference_t<F1>*>(p))(); };
+    error_ = nullptr;
+    const std::uint32_t gen = posted_.load(std::memory_order_relaxed) + 1;
+    posted_.store(gen, std::memory_order_release);
+    posted_.notify_one();
+    std::exception_ptr mine;
+    try {
+      f0();
+    } catch (...) {
+      mine = std::current_exception();
+    }
+    await(done_, gen);
+    if (mine) std::rethrow_exception(mine);
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+  }
+
+ private:
+  // Waits until `a` holds `want`: spins briefly, then sleeps on the atomic.
+  static void await(const std::atomic<std::uint32_t>& a, std::uint32_t want) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
+    for (int i = 0;; ++i) {
+      const std::uint32_t v = a.load(std::memory_order_acquire);
+      if (v == want) return;
+      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) {
+        a.wait(v, std::memory_order_acquire);
+        continue;
+      }
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    }
+  }
+
+  void loop() {
+    for (std::uint32_t seen = 0;;) {
+      await_change(posted_, seen);
+      seen = posted_.load(std::memory_order_acquire);
+      if (stop_.load(std::memory_order_relaxed)) return;
+      try {
+        call_(task_);
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+      done_.store(seen, std::memory_order_release);
+      done_.notify_one();
+    }
+  }
+  // Waits until `a` differs from `old` (spin, then sleep).
+  static void await_change(const std::atomic<std::uint32_t>& a, std::uint32_t old) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
+    for (int i = 0; a.load(std::memory_order_acquire) == old; ++i) {
+      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) {
+        a.wait(old, std::memory_order_acquire);
+        continue;
+      }
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+    }
+  }
+
+  int lanes_;
+  std::thread worker_;
+  std::atomic<std::uint32_t> posted_{0}, done_{0};
+  std::atomic<bool> stop_{false};
+  void* task_ = nullptr;  // written before posted_ (release), read after (acquire)
+  void (*call_)(void*) = nullptr;
+  std::exception_ptr error_;
+};
+
+}  // namespace synthrl::detail
