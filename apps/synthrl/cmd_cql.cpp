@@ -5,11 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "command.hpp"
+#include "fraction_arg.hpp"
 #include "parents.hpp"
 #include "synthrl/algo/cql/config.hpp"
 #include "synthrl/algo/cql/learner.hpp"
@@ -73,7 +75,8 @@ struct TrainOpts {
   std::string dataset, env, init, out, hidden = "256,256";
   std::int64_t updates = 1'000'000, eval_every = 5000;
   Index eval_episodes = 10, batch = 256, n_actions = 3;
-  double min_q_weight = 5.0;
+  double min_q_weight = 5.0, data_fraction = 1.0;
+  std::string fraction_mode = "first";
   std::uint64_t seed = 0;
   bool safe_q = true, resume = false, keep_optimizer = false;
   int threads = 2;
@@ -222,7 +225,14 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   std::string init = o.init;
   if (!init.empty() && std::filesystem::is_directory(init)) init = (std::filesystem::path(init) / "checkpoint.h5").string();
   if (!init.empty() && !std::filesystem::exists(init)) bad(cmd, "--init", "'" + o.init + "'", "an existing checkpoint");
-  const synthrl::Dataset ds = synthrl::load_dataset(o.dataset);
+  if (!(o.data_fraction > 0.0 && o.data_fraction <= 1.0))
+    bad(cmd, "--data-fraction", std::to_string(o.data_fraction), "a number in (0, 1]");
+  const synthrl::FractionMode mode = synthrl::app::fraction_mode_of(o.fraction_mode);
+  const synthrl::Dataset full = synthrl::load_dataset(o.dataset);
+  // The paper's data-ratio study: fine-tune on ceil(x * episodes) of them (random: run seed).
+  std::optional<synthrl::Dataset> part;
+  if (o.data_fraction < 1.0) part = full.fraction(o.data_fraction, mode, o.seed);
+  const synthrl::Dataset& ds = part ? *part : full;
   if (ds.obs_dim() != cfg.obs_dim || ds.act_dim() != cfg.act_dim)
     bad(cmd, "--dataset", "obs/act dims " + std::to_string(ds.obs_dim()) + "/" + std::to_string(ds.act_dim()),
         std::to_string(cfg.obs_dim) + "/" + std::to_string(cfg.act_dim) + " (env '" + o.env + "')");
@@ -234,6 +244,9 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   ro.resume = o.resume;
   ro.init_checkpoint = init;
   ro.init_keep_optimizer = o.keep_optimizer;
+  ro.data_fraction = o.data_fraction;
+  ro.fraction_mode = mode;
+  ro.episodes = static_cast<std::int64_t>(ds.episodes().size());
   auto bar = std::make_shared<synthrl::ProgressBar>("train cql", o.updates, !ctx.quiet);
   ro.on_eval = [bar](std::int64_t u, double score) { bar->update(u, "score " + std::to_string(score)); };
   synthrl::JsonObject summary;
@@ -289,7 +302,8 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   tr->add_option("--hidden", to->hidden, "Hidden sizes of critics and actor")->capture_default_str();
   tr->add_option("--cql-n-actions", to->n_actions, "Sampled actions of each kind")->capture_default_str()->check(CLI::PositiveNumber);
   tr->add_option("--min-q-weight", to->min_q_weight, "CQL weight")->capture_default_str()->check(CLI::NonNegativeNumber);
-  tr->add_option("--seed", to->seed, "Seed")->capture_default_str();
+  tr->add_option("--seed", to->seed, "Seed (also picks the episodes of --fraction-mode random)")->capture_default_str();
+  synthrl::app::add_fraction_options(tr, to->data_fraction, to->fraction_mode);
   tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at 100 x max reward (default on)");
   tr->add_option("--threads", to->threads, "1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
   tr->add_option("--out", to->out, "Run directory")->required();

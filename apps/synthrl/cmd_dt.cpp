@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "command.hpp"
+#include "fraction_arg.hpp"
 #include "parents.hpp"
 #include "synthrl/core/check.hpp"
 
@@ -38,6 +39,7 @@ struct TrainArgs {
   DtRunConfig run;
   int threads = 1;
   double eps = -1.0;
+  std::string fraction_mode = "first";
 };
 #endif
 
@@ -142,7 +144,8 @@ void setup(CLI::App& app, app::Context& ctx) {
   tr->add_option("--layers", t.layers, "Baseline transformer blocks")->check(CLI::PositiveNumber);
   tr->add_option("--heads", t.heads, "Baseline attention heads")->check(CLI::PositiveNumber);
   tr->add_option("--dropout", t.dropout, "Residual/MLP dropout")->check(CLI::Range(0.0, 0.999));
-  tr->add_option("--seed", t.train.seed, "Seed");
+  tr->add_option("--seed", t.train.seed, "Seed (also picks the episodes of --fraction-mode random)");
+  app::add_fraction_options(tr, t.data_fraction, ta->fraction_mode);
   tr->add_option("--threads", ta->threads, "Eigen threads (with OpenMP)")->check(CLI::PositiveNumber);
   tr->add_option("--out", t.out, "Run directory")->required();
   tr->add_flag("--resume", t.resume, "Continue the run in --out from its checkpoint");
@@ -152,6 +155,7 @@ void setup(CLI::App& app, app::Context& ctx) {
       cfg.train.eps = ta->eps;
       cfg.eps_set = true;
     }
+    cfg.fraction_mode = app::fraction_mode_of(ta->fraction_mode);
     cfg.quiet = ctx.quiet;
     set_threads(ta->threads);
     const DtRunResult r = run_train_dt(cfg);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "synthrl/core/check.hpp"  // before gnuplot.hpp, which uses fail<>
 #include "gnuplot.hpp"
 #include "runs.hpp"
 #include "synthrl/eval/report.hpp"

@@ -11,16 +11,26 @@
 ///            (`pretrain cql`), targets hard-copied; the Q head is kept as it is.
 ///   NaN:     a non-finite loss stops the run with NumericalError; the last checkpoint (from the
 ///            last evaluation) is left untouched.
+///   data:    `data` may be a fraction of the dataset's episodes (the paper's data-ratio study,
+///            Dataset::fraction, chosen by the caller); the fraction and mode are recorded in
+///            config.json, summary.json and the checkpoint, and resuming with a different fraction
+///            is an error.
 /// Requires the HDF5 component (synthrl::hdf5).
 
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "synthrl/algo/cql/trainer.hpp"
+#include "synthrl/core/check.hpp"
 #include "synthrl/core/version.hpp"
+#include "synthrl/data/dataset.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/io/checkpoint.hpp"
 #include "synthrl/io/run_dir.hpp"
@@ -34,13 +44,18 @@ struct CqlRunOptions {
   bool resume = false;
   std::string init_checkpoint;          ///< empty: fresh critics
   bool init_keep_optimizer = false;     ///< also load the Q optimiser moments from init
+  double data_fraction = 1.0;           ///< fraction of the dataset's episodes in `data`, (0, 1]
+  FractionMode fraction_mode = FractionMode::First;  ///< how those episodes were picked
+  std::int64_t episodes = 0;            ///< episodes in `data` (recorded; 0 = not given)
   /// Called after every evaluation (update, normalised score); for progress output.
   std::function<void(std::int64_t, double)> on_eval;
 };
 
-/// Writes the whole learner state, the training RNG and the update counter.
+/// Writes the whole learner state, the training RNG, the update counter and string attributes
+/// (`config`, `kind` = "cql", then every (name, text) of `attrs`).
 template <class Trainer>
-void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const std::string& config) {
+void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const std::string& config,
+                         const std::vector<std::pair<std::string, std::string>>& attrs = {}) {
   CheckpointWriter w(path.string());
   tr.learner().visit_modules([&](std::string_view name, auto& m) { w.add_module(std::string(name), m); });
   tr.learner().visit_optimizers([&](std::string_view name, auto& o) { w.add_optimizer(std::string(name), o); });
@@ -48,7 +63,34 @@ void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const s
   w.set_counter("update", tr.updates());
   w.set_attr("config", config);
   w.set_attr("kind", "cql");
+  for (const auto& [name, text] : attrs) w.set_attr(name, text);
   w.commit();
+}
+
+/// The data-selection attributes of a CQL checkpoint: data_fraction (shortest round-trip text) and
+/// fraction_mode ("first" or "random").
+inline std::string cql_fraction_mode_name(FractionMode m) {
+  return m == FractionMode::Random ? "random" : "first";
+}
+inline std::string cql_fraction_text(double x) {  // shortest text that reads back as x
+  char b[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(b, sizeof b, "%.*g", digits, x);
+    if (std::strtod(b, nullptr) == x) break;
+  }
+  return b;
+}
+
+/// Resuming must train on the same data: InvalidArgument when the checkpoint at `path` records a
+/// different fraction or mode (checkpoints without the attributes used all the data, "first").
+inline void check_cql_resume_fraction(const std::filesystem::path& path, double fraction, FractionMode mode) {
+  CheckpointReader r(path.string());
+  const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : cql_fraction_text(1.0);
+  const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
+  if (f != cql_fraction_text(fraction) || m != cql_fraction_mode_name(mode))
+    fail<InvalidArgument>("run_cql", "data fraction on resume",
+                          cql_fraction_text(fraction) + " " + cql_fraction_mode_name(mode),
+                          f + " " + m + " (as recorded in " + path.string() + ")");
 }
 
 /// Restores what save_cql_checkpoint wrote. DataError when the architecture differs.
@@ -84,6 +126,8 @@ void load_pretrained_critics(Learner& L, const std::filesystem::path& path, bool
 template <std::floating_point T, Environment E>
 JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir& run,
                    const CqlRunOptions& opt) {
+  if (!(opt.data_fraction > 0.0 && opt.data_fraction <= 1.0))
+    fail<InvalidArgument>("run_cql", "data_fraction", opt.data_fraction, "in (0, 1]");
   CqlTrainer<T> tr(cfg, data);
   JsonObject config = cfg.to_json();
   config.set("algorithm", "cql")
@@ -93,10 +137,17 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
       .set("init_keep_optimizer", opt.init_keep_optimizer)
       .set("q_max", tr.q_max())
       .set("transitions", static_cast<std::int64_t>(data.size()))
-      .set("version", kVersion);
+      .raw("data_fraction", cql_fraction_text(opt.data_fraction))
+      .set("fraction_mode", cql_fraction_mode_name(opt.fraction_mode));
+  if (opt.episodes > 0) config.set("episodes", opt.episodes);
+  config.set("version", kVersion);
   const std::string config_text = config.dump();
   const auto ckpt = run.checkpoint_path();
+  const std::vector<std::pair<std::string, std::string>> data_attrs = {
+      {"data_fraction", cql_fraction_text(opt.data_fraction)},
+      {"fraction_mode", cql_fraction_mode_name(opt.fraction_mode)}};
   if (opt.resume && std::filesystem::exists(ckpt)) {
+    check_cql_resume_fraction(ckpt, opt.data_fraction, opt.fraction_mode);
     load_cql_checkpoint(tr, ckpt);
     run.truncate_after(tr.updates());
   } else {
@@ -138,12 +189,13 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
       row.values.emplace_back("return", ret);
       row.values.emplace_back("normalized_score", score);
       run.append(std::move(row));
-      save_cql_checkpoint(tr, ckpt, config_text);
+      save_cql_checkpoint(tr, ckpt, config_text, data_attrs);
       if (opt.on_eval) opt.on_eval(tr.updates(), score);
     }
   }
   JsonObject extra;
-  extra.set("algorithm", "cql").set("env", opt.env_name).set("seed", cfg.seed);
+  extra.set("algorithm", "cql").set("env", opt.env_name).set("seed", cfg.seed)
+      .raw("data_fraction", cql_fraction_text(opt.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(tr.updates(), seconds(), extra);
   JsonObject out = extra;
   out.set("final", run.final_of("normalized_score"))

@@ -9,6 +9,9 @@
 ///   summary.json (final = mean of the last four evaluations, best).
 /// `resume` reloads the checkpoint and continues; batches are a function of (seed, update) and
 /// evaluation seeds of (seed, update), so the numbers equal an uninterrupted run.
+/// `data_fraction` x < 1 fine-tunes on Dataset::fraction(x, fraction_mode, seed): ceil(x * E) of
+/// the E episodes (the paper's data-ratio study); recorded in config.json, summary.json and the
+/// checkpoint, and resuming with a different fraction or mode is an error.
 ///
 /// Per-environment conditioning (REFERENCE.md section 3; classic control chosen here):
 ///   env          target   rtg scale
@@ -26,8 +29,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "synthrl/algo/dt/evaluate.hpp"
@@ -76,7 +82,14 @@ struct DtRunConfig {
   bool eps_set = false;
   Index embed = 128, layers = 3, heads = 1;  ///< baseline model sizes
   double dropout = 0.2;                       ///< residual/MLP dropout
+  double data_fraction = 1.0;                 ///< fraction of the episodes used, (0, 1]
+  FractionMode fraction_mode = FractionMode::First;  ///< first episodes, or random with the seed
 };
+
+/// Name of a FractionMode in config.json and checkpoints: "first" or "random".
+inline std::string dt_fraction_mode_name(FractionMode m) {
+  return m == FractionMode::Random ? "random" : "first";
+}
 
 struct DtRunResult {
   double final_score = 0, best_score = 0, seconds = 0;
@@ -84,6 +97,15 @@ struct DtRunResult {
 };
 
 namespace detail {
+
+inline std::string fraction_text(double x) {  // shortest text that reads back as x
+  char b[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(b, sizeof b, "%.*g", digits, x);
+    if (std::strtod(b, nullptr) == x) break;
+  }
+  return b;
+}
 
 template <class Model>
 DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data,
@@ -95,6 +117,13 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   double seconds0 = 0;
   if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
     CheckpointReader r(run.checkpoint_path().string());
+    // Resuming must train on the same data (checkpoints without the attributes used it all).
+    const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : fraction_text(1.0);
+    const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
+    const std::string want_f = fraction_text(cfg.data_fraction), want_m = dt_fraction_mode_name(cfg.fraction_mode);
+    if (f != want_f || m != want_m)
+      fail<InvalidArgument>("run_train_dt", "data fraction on resume", want_f + " " + want_m,
+                            f + " " + m + " (as recorded in " + run.checkpoint_path().string() + ")");
     r.load_module("model", model);
     r.load_optimizer("optimizer", opt);
     r.load_rng("dropout_rng", trainer.dropout_rng());
@@ -139,6 +168,8 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
       w.set_counter("update", done);
       w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
       w.set_attr("config", j.dump());
+      w.set_attr("data_fraction", fraction_text(cfg.data_fraction));
+      w.set_attr("fraction_mode", dt_fraction_mode_name(cfg.fraction_mode));
       w.commit();
       last = "score " + std::to_string(score);
     }
@@ -151,7 +182,8 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   res.final_score = run.final_of("normalized_score");
   res.best_score = run.best_of("normalized_score");
   JsonObject extra;
-  extra.set("algorithm", "dt").set("env", env_name).set("pretrained", !cfg.init.empty());
+  extra.set("algorithm", "dt").set("env", env_name).set("pretrained", !cfg.init.empty())
+      .raw("data_fraction", detail::fraction_text(cfg.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(cfg.updates, res.seconds, extra);
   return res;
 }
@@ -184,8 +216,13 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
   const double target = std::isnan(cfg.target) ? def.target : cfg.target;
   const double scale = std::isnan(cfg.rtg_scale) ? def.rtg_scale : cfg.rtg_scale;
   check_positive(kWhere, "rtg_scale", scale);
+  require(cfg.data_fraction > 0.0 && cfg.data_fraction <= 1.0, kWhere, "data_fraction", cfg.data_fraction,
+          "in (0, 1]");
   AnyEnv env = make_env(cfg.env);
-  const Dataset ds = read_d4rl(cfg.dataset);
+  const Dataset full = read_d4rl(cfg.dataset);
+  std::optional<Dataset> part;
+  if (cfg.data_fraction < 1.0) part = full.fraction(cfg.data_fraction, cfg.fraction_mode, cfg.train.seed);
+  const Dataset& ds = part ? *part : full;
   require(ds.obs_dim() == env.obs_dim(), kWhere, "dataset obs_dim", ds.obs_dim(), env.obs_dim());
   require(ds.act_dim() == env.act_dim(), kWhere, "dataset act_dim", ds.act_dim(), env.act_dim());
   const Vec<double> act_scale = env.action_high();
@@ -202,7 +239,9 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
       .set("batch", static_cast<std::int64_t>(tc.batch)).set("context", static_cast<std::int64_t>(tc.context))
       .set("lr", tc.lr).set("weight_decay", tc.weight_decay).set("warmup", tc.warmup)
       .set("clip_norm", tc.clip_norm).set("trajectories", static_cast<std::int64_t>(data.num_trajectories()))
-      .set("transitions", static_cast<std::int64_t>(data.size()));
+      .set("transitions", static_cast<std::int64_t>(data.size()))
+      .set("episodes", static_cast<std::int64_t>(ds.episodes().size()))
+      .raw("data_fraction", detail::fraction_text(cfg.data_fraction)).set("fraction_mode", dt_fraction_mode_name(cfg.fraction_mode));
   Rng init_rng(tc.seed, 13);
   if (!cfg.init.empty()) {
     CheckpointReader r(cfg.init);
