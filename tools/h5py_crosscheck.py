@@ -13,9 +13,14 @@ usage: h5py_crosscheck.py SYNTHRL_PROGRAM CROSSCHECK_DUMP WORKDIR
    done flags, episode split, DT's discount_cumsum return-to-go and state mean/std.
 3. `synthrl dataset convert` writes Minari and D4RL files that h5py reads back and compares;
    `synthrl dataset info` must report the oracle's counts.
+4. `synthrl collect` files (Pendulum random/medium/medium-expert, Hopper ARS medium when the
+   build has MuJoCo) carry D4RL's infos/* and metadata/* keys with D4RL's dtypes; numpy recomputes
+   infos/action_log_probs from the behaviour definition (scripted Pendulum expert mean, ε-uniform
+   mix, clipped Gaussian) or from the stored metadata/policy layer (ARS).
 Exit status 0 when everything matches; every mismatch is printed.
 """
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -284,6 +289,112 @@ def check_d4rl_written(path, e, name, extras=True):
                         same(got, np.asarray(val), f"{name} {key}")
 
 
+# ---------------------------------------------------------------- synthrl collect (D4RL keys)
+def log_clipped_gaussian(a, m, sigma, lo, hi):
+    """Per-dimension log density of clip(m + sigma xi, lo, hi) w.r.t. Lebesgue + bound atoms."""
+    a, m = np.asarray(a, np.float64), np.asarray(m, np.float64)
+    out = np.empty_like(a)
+    for idx in np.ndindex(a.shape):
+        x, mu = a[idx], m[idx]
+        l, h = np.broadcast_to(lo, a.shape)[idx], np.broadcast_to(hi, a.shape)[idx]
+        if x <= l:
+            out[idx] = math.log(0.5 * math.erfc((mu - l) / (sigma * math.sqrt(2))))
+        elif x >= h:
+            out[idx] = math.log(0.5 * math.erfc((h - mu) / (sigma * math.sqrt(2))))
+        else:
+            out[idx] = -0.5 * ((x - mu) / sigma) ** 2 - math.log(sigma * math.sqrt(2 * math.pi))
+    return out
+
+
+def pendulum_expert(obs):
+    """env/pendulum.hpp's PendulumExpert without noise (energy pumping, PD near the top)."""
+    th = np.arctan2(obs[:, 1], obs[:, 0])
+    thdot = obs[:, 2]
+    top = 3.0 * 10.0 / 2.0
+    e = 0.5 * thdot * thdot + top * obs[:, 0]
+    u = np.where(obs[:, 0] > 0.8, -(10.0 * th + 3.0 * thdot), (top - e) * np.where(thdot >= 0, 1.0, -1.0))
+    return np.clip(u, -2.0, 2.0)
+
+
+def check_step_infos(f, n, nq, nv, name):
+    for key, shape in (("infos/qpos", (n, nq)), ("infos/qvel", (n, nv)), ("infos/action_log_probs", (n,))):
+        check(key in f and f[key].shape == shape and f[key].dtype == np.float32,
+              f"{name}: {key} {f[key].dtype}{f[key].shape if key in f else ''} != float32{shape}" if key in f else f"{name}: {key} missing")
+
+
+def check_collected(prog, work):
+    sigma = 0.2
+    p = os.path.join(work, "pendulum_medium.hdf5")
+    run(prog, "collect", "--env", "pendulum", "--kind", "medium", "--transitions", "600",
+        "--action-noise", str(sigma), "--seed", "4", "--out", p)
+    with h5py.File(p, "r") as f:
+        check_step_infos(f, 600, 1, 1, "collect pendulum medium")
+        check(f["metadata/algorithm"][()] == b"scripted", "collect pendulum medium: metadata/algorithm")
+        check(f["metadata/iteration"].dtype == np.int32 and f["metadata/iteration"].shape == (),
+              "collect pendulum medium: metadata/iteration is a scalar int32")
+        check(f["metadata/policy/output_distribution"][()] == b"epsilon_uniform_clipped_gaussian",
+              "collect pendulum medium: output_distribution")
+        eps = float(f["metadata/policy/epsilon"][()])
+        check(float(f["metadata/policy/action_std"][()]) == sigma, "collect pendulum medium: action_std")
+        obs, act = f["observations"][:].astype(np.float64), f["actions"][:, 0].astype(np.float64)
+        m = pendulum_expert(obs)
+        gauss = np.exp(log_clipped_gaussian(act, m, sigma, -2.0, 2.0))
+        uni = np.where((act <= -2.0) | (act >= 2.0), 0.0, 0.25)
+        want = np.log(eps * uni + (1 - eps) * gauss)
+        got = f["infos/action_log_probs"][:].astype(np.float64)
+        err = float(np.max(np.abs(got - want)))
+        check(err < 2e-4, f"collect pendulum medium: action_log_probs differ from numpy by {err}")
+        # qpos is the angle of s_t: cos/sin of it are the first observation columns
+        q = f["infos/qpos"][:, 0].astype(np.float64)
+        check(np.max(np.abs(np.cos(q) - obs[:, 0])) < 1e-5, "collect pendulum medium: qpos vs observations")
+    p = os.path.join(work, "pendulum_random.hdf5")
+    run(prog, "collect", "--env", "pendulum", "--kind", "random", "--transitions", "300", "--out", p)
+    with h5py.File(p, "r") as f:
+        check_step_infos(f, 300, 1, 1, "collect pendulum random")
+        same(f["infos/action_log_probs"][:], np.full(300, -math.log(4.0), np.float32),
+             "collect pendulum random: action_log_probs = -log 4")
+        check(not any(k.startswith("metadata/") and not k.startswith("metadata/synthrl")
+                      for k in visit_keys(f)), "collect pendulum random: D4RL metadata present")
+    p = os.path.join(work, "hopper_medium.hdf5")
+    r = subprocess.run([prog, "collect", "--env", "hopper", "--kind", "medium", "--transitions", "400",
+                        "--target", "60", "--max-iterations", "6", "--directions", "4", "--top", "4",
+                        "--action-noise", "0.1", "--seed", "2", "--out", p], capture_output=True, text=True)
+    if r.returncode != 0 and "MuJoCo" in r.stderr:
+        print("h5py_crosscheck: no MuJoCo in this build; ARS collection not checked")
+        return
+    check(r.returncode == 0, f"synthrl collect hopper exited {r.returncode}: {r.stderr.strip()}")
+    if r.returncode != 0:
+        return
+    with h5py.File(p, "r") as f:
+        check_step_infos(f, 400, 6, 6, "collect hopper medium")
+        check(f["metadata/algorithm"][()] == b"ARS", "collect hopper medium: metadata/algorithm")
+        check(f["metadata/policy/nonlinearity"][()] == b"none", "collect hopper medium: nonlinearity")
+        check(f["metadata/policy/output_distribution"][()] == b"clipped_gaussian",
+              "collect hopper medium: output_distribution")
+        w, b = f["metadata/policy/last_fc/weight"][:], f["metadata/policy/last_fc/bias"][:]
+        check(w.shape == (3, 11) and b.shape == (3,), "collect hopper medium: last_fc shapes")
+        check(f["metadata/policy/last_fc_log_std/weight"].shape == (3, 11), "collect hopper: log_std weight shape")
+        aw = f["metadata/policy/ars/weight"][:]
+        mu, inv = f["metadata/policy/ars/obs_mean"][:], f["metadata/policy/ars/obs_inv_std"][:]
+        obs = f["observations"][:].astype(np.float64)
+        fc = obs @ w.T + b
+        ars = ((obs - mu) * inv) @ aw.T
+        check(np.max(np.abs(fc - ars)) < 1e-9, "collect hopper medium: folded layer != ARS form")
+        std = np.exp(f["metadata/policy/last_fc_log_std/bias"][:])
+        check(np.allclose(std, 0.1), "collect hopper medium: log_std bias is log(action noise)")
+        lo, hi = f["metadata/policy/action_low"][:], f["metadata/policy/action_high"][:]
+        act = f["actions"][:].astype(np.float64)
+        want = log_clipped_gaussian(act, fc, float(std[0]), lo, hi).sum(axis=1)
+        err = float(np.max(np.abs(f["infos/action_log_probs"][:].astype(np.float64) - want)))
+        check(err < 1e-3, f"collect hopper medium: action_log_probs differ from numpy by {err}")
+
+
+def visit_keys(f):
+    keys = []
+    f.visititems(lambda k, v: keys.append(k) if isinstance(v, h5py.Dataset) else None)
+    return keys
+
+
 def write_fixtures(out):
     """Small h5py-written files committed for the C++ tests (fuzz seeds, command tests) and the
     oracle's counts for them (`<name>.expect`: one `"key":value` JSON fragment per line)."""
@@ -368,6 +479,9 @@ def main():
     d4 = os.path.join(work, "d4rl_copy.h5")
     run(prog, "dataset", "convert", "--to", "d4rl", os.path.join(work, "hopper_medium-v2.hdf5"), d4)
     check_d4rl_written(d4, med, "d4rl->d4rl (every key kept)")
+
+    # synthrl collect: D4RL infos/metadata keys and log-probs
+    check_collected(prog, work)
 
     # nothing half-written is left behind
     leftovers = [n for n in os.listdir(work) if ".tmp-" in n]

@@ -117,7 +117,7 @@ void setup(CLI::App& parent, app::Context& ctx) {
       ->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of ARS, resets and action noise")->capture_default_str();
   c->add_option("--out", a->out, "Output .h5 file (written atomically)")->required();
-  c->add_option("--action-noise", a->action_noise, "Gaussian sigma added to behaviour actions")
+  c->add_option("--action-noise", a->action_noise, "Gaussian sigma added to behaviour actions (0: deterministic, no infos/action_log_probs)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   c->add_option("--target", a->target,
