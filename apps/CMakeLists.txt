@@ -43,3 +43,9 @@ if(SYNTHRL_BUILD_TESTS)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/slurm_sweep.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.slurm_sweep PROPERTIES LABELS "app;slurm" RUN_SERIAL TRUE TIMEOUT 900)
 endif()
+if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
+  # `synthrl analyze` and `synthrl env rollout --policy CHECKPOINT` on tiny CQL and DT runs.
+  add_test(NAME app.analyze
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/analyze.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.analyze PROPERTIES LABELS "unit;app")
+endif()

@@ -204,7 +204,14 @@ inline DtTrajectories<float> dt_trajectories(const CkptInfo& dt, const std::stri
     fail<InvalidArgument>("dt_trajectories", "training dataset of '" + dt.path + "'",
                           "'" + path + "'", "an existing D4RL file (pass --dataset)");
   const AnyEnv env = make_env(config_value<std::string>(dt, "env"));
-  return detail::dt_data_from(read_d4rl(path), config_value<double>(dt, "rtg_scale"), env.action_high());
+  Dataset ds = read_d4rl(path);
+  const double fraction = dt.config.value("data_fraction", 1.0);
+  if (fraction < 1.0)  // the episodes the run was fine-tuned on
+    ds = ds.fraction(fraction,
+                     dt.config.value("fraction_mode", "first") == "random" ? FractionMode::Random
+                                                                           : FractionMode::First,
+                     config_value<std::uint64_t>(dt, "seed"));
+  return detail::dt_data_from(ds, config_value<double>(dt, "rtg_scale"), env.action_high());
 }
 
 }  // namespace synthrl::app

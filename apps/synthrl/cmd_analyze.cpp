@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -273,11 +274,13 @@ Analysis analyze(const AnalyzeArgs& a) {
   return out;
 }
 
-std::string num(double v, bool blank_nan = true) {
-  if (std::isnan(v)) return blank_nan ? "" : "nan";
+// Six decimals for tables and plots; `exact`: 17 significant digits (CSV, reads back exactly).
+std::string num(double v, bool exact = false) {
+  if (std::isnan(v)) return "";
   std::ostringstream os;
-  os.precision(6);
-  os << std::fixed << v;
+  if (exact) os.precision(17);
+  else os << std::fixed << std::setprecision(6);
+  os << v;
   return os.str();
 }
 
@@ -286,8 +289,9 @@ std::string render(const Analysis& r, const std::string& format) {
   if (format == "csv") {
     os << "layer,tensors,params,weight_cosine,feature_cosine\n";
     for (const Row& x : r.rows)
-      os << x.name << "," << x.tensors << "," << x.params << "," << num(x.weight) << "," << num(x.feature) << "\n";
-    os << "all," << "," << r.shared_params << "," << num(r.all) << ",\n";
+      os << x.name << "," << x.tensors << "," << x.params << "," << num(x.weight, true) << ","
+         << num(x.feature, true) << "\n";
+    os << "all," << "," << r.shared_params << "," << num(r.all, true) << ",\n";
   } else if (format == "latex") {
     os << "\\begin{tabular}{lrr}\n\\toprule\nLayer & Weight cos. & Feature cos. \\\\\n\\midrule\n";
     auto tex = [](std::string s) {
