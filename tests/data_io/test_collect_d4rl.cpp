@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <string>
 #include <unistd.h>
 
@@ -33,7 +34,7 @@ double log_f(double a, double m, double s, double lo, double hi) {
   if (a <= lo) return std::log(0.5 * std::erfc((m - lo) / (s * std::sqrt(2.0))));
   if (a >= hi) return std::log(0.5 * std::erfc((hi - m) / (s * std::sqrt(2.0))));
   const double z = (a - m) / s;
-  return -0.5 * z * z - std::log(s * std::sqrt(2.0 * M_PI));
+  return -0.5 * z * z - std::log(s * std::sqrt(2.0 * std::numbers::pi));
 }
 }  // namespace
 
