@@ -9,7 +9,7 @@
 //   BM_DtFmaPeak                        register-blocked AVX-512/AVX2 FMA loop: one core's peak.
 // FLOPs are the dense products only: 2 N P_mm (forward) x 3 (forward + backward) for the
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
-// Threads take effect only when built with OpenMP (synthrl::openmp).
+// Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
 // Measured (Xeon, 2 vCPUs with AVX-512, shared with other jobs: load average 7-15, so CPU time
 // per iteration is the meaningful number; float, Release):
@@ -118,6 +118,7 @@ void BM_GptPretrain_Step(benchmark::State& state) {
   Rng rng(2);
   GptLm<float> lm(lc, rng);
   NextTokenConfig nc;
+  nc.threads = static_cast<int>(state.range(3));
   AdamW<float> opt = make_pretrain_optimizer(lm, nc);
   NextTokenTrainer<float> trainer(lm, opt, nc, paper_schedule(20000));
   TokenMat tok(B, T);

@@ -12,6 +12,7 @@
 #include "synthrl/algo/dt/trainer.hpp"
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
+#include "synthrl/algo/pretrain/next_token.hpp"
 #include "synthrl/env/pendulum.hpp"
 #include "synthrl/nn/dropout.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
@@ -329,4 +330,46 @@ TEST_CASE("DtTrainer: 2 threads (a replica on half the batch) match 1 thread to 
   CHECK(worst < 1e-10);
   CHECK(p2 == p2b);  // a fixed thread count is bit-reproducible
   CHECK(l2 == l2b);
+}
+
+TEST_CASE("NextTokenTrainer: 2 threads (a replica on half the batch) match 1 thread to rounding",
+          "[dt][threads]") {
+  GptLmConfig lc;
+  lc.vocab = 7;
+  lc.positions = 6;
+  lc.gpt.n_embd = 8;
+  lc.gpt.n_layer = 2;
+  lc.gpt.n_head = 2;
+  lc.gpt.resid_pdrop = 0.2;  // dropout active in every layer
+  Rng data_rng(5);
+  TokenMat tokens(5, 6), targets(5, 6);
+  for (Index i = 0; i < tokens.size(); ++i) {
+    tokens.data()[i] = static_cast<std::int32_t>(data_rng.below(7));
+    targets.data()[i] = static_cast<std::int32_t>(data_rng.below(7));
+  }
+  auto run = [&](int threads, bool with_targets) {
+    Rng rng(1);
+    GptLm<double> lm(lc, rng);
+    NextTokenConfig nc;
+    nc.lr = 1e-2;
+    nc.seed = 4;
+    nc.threads = threads;
+    AdamW<double> opt = make_pretrain_optimizer(lm, nc);
+    NextTokenTrainer<double> t(lm, opt, nc, LrSchedule::warmup_constant(2));
+    std::vector<double> out;
+    for (int k = 0; k < 3; ++k) out.push_back(t.step(tokens, with_targets ? &targets : nullptr));
+    for (const auto& p : collect_params<double>(lm))
+      for (Index i = 0; i < p.size(); ++i) out.push_back(p.value[i]);
+    out.push_back(static_cast<double>(t.dropout_rng().bits() >> 11));
+    return out;
+  };
+  for (bool with_targets : {false, true}) {
+    const auto a = run(1, with_targets), b = run(2, with_targets), c = run(2, with_targets);
+    REQUIRE(a.size() == b.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      worst = std::max(worst, std::abs(a[i] - b[i]) / std::max(1e-3, std::abs(a[i])));
+    CHECK(worst < 1e-10);
+    CHECK(b == c);
+  }
 }

@@ -112,7 +112,12 @@ class GptLm {
   /// Mean cross-entropy; with `targets` (B, T) every position t is trained to emit
   /// targets(b, t), without them position t < T-1 is trained to emit tokens(b, t+1).
   /// With `backward` the gradients are added into every parameter.
-  T loss(const TokenMat& tokens, const TokenMat* targets = nullptr, bool backward = true) {
+  /// `batch_sequences` (>= B; 0 = B): the mean is taken as if over that many sequences, so a
+  /// replica working on part of a batch returns (and differentiates) its share of the batch mean.
+  T loss(const TokenMat& tokens, const TokenMat* targets = nullptr, bool backward = true,
+         Index batch_sequences = 0) {
+    require(batch_sequences == 0 || batch_sequences >= tokens.rows(), "GptLm::loss",
+            "batch_sequences", batch_sequences, "0 or >= " + std::to_string(tokens.rows()));
     const Mat<T>& h = hidden(tokens);
     const Index B = B_, L = L_, V = cfg_.vocab, C = cfg_.gpt.n_embd;
     if (targets) {
@@ -121,7 +126,8 @@ class GptLm {
       require(L >= 2, "GptLm::loss", "sequence length", L, ">= 2 for next-token prediction");
     }
     const Index per_seq = targets ? L : L - 1;
-    const T inv = T(1) / static_cast<T>(B * per_seq);
+    const Index Bn = batch_sequences > 0 ? batch_sequences : B;
+    const T inv = T(1) / static_cast<T>(Bn * per_seq);
     dh_.resize(B * L, C);
     double total = 0.0;
     for (Index b = 0; b < B; ++b) {
@@ -159,7 +165,7 @@ class GptLm {
       wte_.backward(dx);
       wpe_.backward(dx);
     }
-    return static_cast<T>(total / static_cast<double>(B * per_seq));
+    return static_cast<T>(total / static_cast<double>(Bn * per_seq));
   }
 
   void zero_grad() { zero_grads(*this); }

@@ -6,6 +6,10 @@
 ///                  lr_k = lr * schedule(k);  transformers.AdamW (eps 1e-6, decay on all params)
 /// No gradient clipping (the reference has none). Dropout noise comes from one Rng stream that
 /// is checkpointed with the model.
+/// Threads: with threads = 2 a replica of the LM (given the current weights every update) takes
+/// the second half of the batch's sequences on a second lane; dropout masks are the single-lane
+/// ones (nn/dropout.hpp, lanes), the two loss shares and the gradients are summed, so 1 and 2
+/// threads agree to float rounding.
 ///
 /// Sources: anything with `void next(TokenMat& tokens, TokenMat* targets)` that fills a
 /// (batch, length) block (streamed generators), or `TokenRows` over an in-memory matrix
@@ -22,10 +26,12 @@
 #include <concepts>
 #include <cstdint>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
@@ -126,7 +132,9 @@ struct NextTokenConfig {
   double weight_decay = 0.01;
   double eps = 1e-6;
   std::uint64_t seed = 0;
+  int threads = 1;  ///< 1, or 2 lanes splitting the batch (see file header)
   void validate(const char* where) const {
+    require(threads == 1 || threads == 2, where, "threads", threads, "1 or 2");
     check_positive(where, "lr", lr);
     require(weight_decay >= 0, where, "weight_decay", weight_decay, ">= 0");
     require(eps >= 0, where, "eps", eps, ">= 0");
@@ -162,7 +170,14 @@ class NextTokenTrainer {
         opt_(opt),
         cfg_((cfg.validate("NextTokenTrainer::NextTokenTrainer"), cfg)),
         schedule_(schedule),
-        dropout_rng_(cfg.seed, kPretrainDropoutStream) {}
+        dropout_rng_(cfg.seed, kPretrainDropoutStream),
+        lanes_(cfg_.threads) {
+    if (cfg_.threads == 2) {
+      replica_.emplace(lm_);
+      params_ = collect_params<T>(lm_);
+      replica_params_ = collect_params<T>(*replica_);
+    }
+  }
 
   /// One update on the next batch of `source`. Returns the loss before the update.
   template <TokenBatchSource Source>
@@ -176,16 +191,16 @@ class NextTokenTrainer {
   /// One update on given tokens (B, L) [and targets].
   T step(const TokenMat& tokens, const TokenMat* targets = nullptr) {
     const std::int64_t k = opt_.steps();
-    lm_.train(dropout_rng_);
-    lm_.zero_grad();
     T loss;
     try {
-      loss = lm_.loss(tokens, targets, true);
+      loss = replica_ && tokens.rows() >= 2 ? split_loss(tokens, targets) : one_lane_loss(tokens, targets);
     } catch (...) {
       lm_.eval();
+      if (replica_) replica_->eval();
       throw;
     }
     lm_.eval();
+    if (replica_) replica_->eval();
     if (!std::isfinite(static_cast<double>(loss)))
       fail<NumericalError>("NextTokenTrainer::step", "loss at update " + std::to_string(k), loss,
                            "a finite number");
@@ -213,12 +228,54 @@ class NextTokenTrainer {
   const LrSchedule& schedule() const { return schedule_; }
 
  private:
+  T one_lane_loss(const TokenMat& tokens, const TokenMat* targets) {
+    lm_.train(dropout_rng_);
+    lm_.zero_grad();
+    return lm_.loss(tokens, targets, true);
+  }
+
+  // Lane 0: sequences [0, B0) on the LM, lane 1: [B0, B) on the replica.
+  T split_loss(const TokenMat& tokens, const TokenMat* targets) {
+    const detail::EigenSingleThread single;  // the lanes are the parallelism
+    const Index B = tokens.rows(), B0 = B / 2, B1 = B - B0;
+    for (std::size_t i = 0; i < params_.size(); ++i)
+      replica_params_[i].flat_value() = params_[i].flat_value();
+    half_tokens_[0] = tokens.topRows(B0);
+    half_tokens_[1] = tokens.bottomRows(B1);
+    if (targets) {
+      half_targets_[0] = targets->topRows(B0);
+      half_targets_[1] = targets->bottomRows(B1);
+    }
+    replica_rng_ = dropout_rng_;
+    lm_.train(dropout_rng_, SequenceLane{0, B0, B1});
+    replica_->train(replica_rng_, SequenceLane{B0, B1, 0});
+    T part[2];
+    lanes_.run(
+        [&] {
+          lm_.zero_grad();
+          part[0] = lm_.loss(half_tokens_[0], targets ? &half_targets_[0] : nullptr, true, B);
+        },
+        [&] {
+          replica_->zero_grad();
+          part[1] = replica_->loss(half_tokens_[1], targets ? &half_targets_[1] : nullptr, true, B);
+        });
+    for (std::size_t i = 0; i < params_.size(); ++i)
+      params_[i].flat_grad() += replica_params_[i].flat_grad();
+    return part[0] + part[1];
+  }
+
   GptLm<T>& lm_;
   AdamW<T>& opt_;
   NextTokenConfig cfg_;
   LrSchedule schedule_;
   Rng dropout_rng_;
   TokenMat tokens_, targets_;  // (B, L)
+  // threads = 2: the replica, its Rng, parameter views of both and the half batches.
+  detail::TwoLane lanes_;
+  std::optional<GptLm<T>> replica_;
+  std::vector<ParamRef<T>> params_, replica_params_;
+  Rng replica_rng_;
+  TokenMat half_tokens_[2], half_targets_[2];
 };
 
 }  // namespace synthrl
