@@ -48,4 +48,7 @@ if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
   add_test(NAME app.analyze
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/analyze.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.analyze PROPERTIES LABELS "unit;app")
+  add_test(NAME app.rollout
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/rollout.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.rollout PROPERTIES LABELS "unit;app")
 endif()

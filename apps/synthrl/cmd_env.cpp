@@ -1,5 +1,5 @@
 // `synthrl env list` and `synthrl env rollout`: the registered environments and seeded rollouts
-// of a behaviour policy (random, the scripted experts, or a saved ARS policy).
+// of a policy (random, the scripted experts, a saved ARS policy, or a trained CQL / DT run).
 #include <cmath>
 #include <filesystem>
 
@@ -27,7 +27,7 @@ nlohmann::json info_json(const EnvInfo& e) {
 }
 
 struct RolloutArgs {
-  std::string env, policy = "random";
+  std::string env, policy = "random", dataset;
   Index episodes = 10;
   std::uint64_t seed = 0;
   double noise = 0.0;
@@ -36,20 +36,39 @@ struct RolloutArgs {
 
 void rollout(const RolloutArgs& a, const app::Context& ctx) {
   AnyEnv env = make_env(a.env, EnvOptions{a.legacy_mass});
-  AnyPolicy policy = app::make_policy_arg(a.policy, env, a.noise, a.seed);
-  ProgressBar bar("rollout " + env.info().name, a.episodes, !ctx.quiet);
   std::vector<double> returns, scores;
   std::vector<Index> lengths;
   std::vector<bool> terminated;
   const ReferenceScores ref{env.info().ref_min, env.info().ref_max};
-  for (Index k = 0; k < a.episodes; ++k) {
-    const EpisodeStats s =
-        run_episode(env, policy, episode_seed(a.seed, static_cast<std::uint64_t>(k)));
-    returns.push_back(s.ret);
-    lengths.push_back(s.length);
-    terminated.push_back(s.terminated);
-    scores.push_back(normalized_score(s.ret, ref));
-    if (k + 1 < a.episodes) bar.update(k + 1);
+  ProgressBar bar("rollout " + env.info().name, a.episodes, !ctx.quiet);
+  std::string kind = a.policy == "random" || a.policy == "scripted" ? a.policy : "ars";
+#ifdef SYNTHRL_HAVE_HDF5
+  const auto ckpt = app::policy_checkpoint(a.policy);
+  if (ckpt) kind = app::kind_name(ckpt->kind);
+  if (ckpt && ckpt->kind == app::CkptKind::kDt) {
+    // Return-conditioned episodes need the history, so evaluate_dt drives the whole episode;
+    // an episode shorter than the horizon ended by termination.
+    app::DtPolicy dt = app::dt_policy(*ckpt, env, a.dataset);
+    const DtEvalResult r = dt.run(env, a.episodes, a.seed);
+    returns = r.returns;
+    lengths = r.lengths;
+    for (std::size_t k = 0; k < returns.size(); ++k) {
+      terminated.push_back(lengths[k] < env.max_steps());
+      scores.push_back(normalized_score(returns[k], ref));
+    }
+  } else
+#endif
+  {
+    AnyPolicy policy = app::make_policy_arg(a.policy, env, a.noise, a.seed);
+    for (Index k = 0; k < a.episodes; ++k) {
+      const EpisodeStats s =
+          run_episode(env, policy, episode_seed(a.seed, static_cast<std::uint64_t>(k)));
+      returns.push_back(s.ret);
+      lengths.push_back(s.length);
+      terminated.push_back(s.terminated);
+      scores.push_back(normalized_score(s.ret, ref));
+      if (k + 1 < a.episodes) bar.update(k + 1);
+    }
   }
   bar.finish();
   double mean = 0, var = 0;
@@ -60,6 +79,7 @@ void rollout(const RolloutArgs& a, const app::Context& ctx) {
       returns.size() > 1 ? std::sqrt(var / static_cast<double>(returns.size() - 1)) : 0.0;
   ctx.emit({{"env", env.info().name},
             {"policy", a.policy},
+            {"policy_kind", kind},
             {"episodes", a.episodes},
             {"seed", a.seed},
             {"legacy_mass", a.legacy_mass},
@@ -89,11 +109,14 @@ void setup(CLI::App& parent, app::Context& ctx) {
       "rollout", "Seeded episodes of a policy: returns, lengths, normalised scores");
   ro->add_option("--env", args->env, "Environment, gym id or D4RL dataset name")->required();
   ro->add_option("--policy", args->policy,
-                 "random | scripted (pendulum, mountaincar) | an ARS policy file")
+                 "random | scripted (pendulum, mountaincar) | an ARS policy file | a train cql / "
+                 "train dt run (RUN_DIR or RUN_DIR/checkpoint.h5)")
       ->capture_default_str();
   ro->add_option("--episodes", args->episodes, "Number of episodes")
       ->check(CLI::Range(Index{1}, Index{1000000000}))
       ->required();
+  ro->add_option("--dataset", args->dataset,
+                 "DT runs: dataset for the state statistics (default: the run's own)");
   ro->add_option("--seed", args->seed, "Seed of resets and policy noise")->capture_default_str();
   ro->add_option("--noise", args->noise, "Gaussian action noise sigma (scripted/ARS policies)")
       ->check(CLI::NonNegativeNumber)
