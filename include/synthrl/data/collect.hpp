@@ -13,7 +13,8 @@
 ///   medium-expert  complete medium episodes up to N/2 rows, then expert transitions up to N
 /// Classic-control tasks use their scripted expert instead of ARS: medium mixes it with uniform
 /// random actions (probability ε, chosen so the score is ≈ medium_fraction of the way from random
-/// to expert), medium-replay sweeps ε from 1 down to that value.
+/// to expert), medium-replay sweeps ε from 1 down to that value; the Gaussian noise below is added
+/// to the expert's noise-free action (already in the box) before clipping.
 ///
 /// Behaviour actions get N(0, action_noise²) added (then clipped), as D4RL's stochastic SAC
 /// policies act. The default σ = 0.05 costs about 1% of an ARS HalfCheetah policy's return
