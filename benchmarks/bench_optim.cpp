@@ -4,43 +4,11 @@
 //   bench_optim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "../tests/support/alloc_counter.hpp"
 #include "synthrl/optim/adam.hpp"
 #include "synthrl/optim/clip.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-void* counted_alloc(std::size_t n) noexcept {
-  ++g_allocs;
-  return std::malloc(n == 0 ? 1 : n);
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (void* p = counted_alloc(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (void* p = counted_alloc(n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc(n); }
-// GCC 12 flags free() of a block from the replaced operator new once both are inlined
-// (-Wmismatched-new-delete); they are a matching pair by construction.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace {
 
@@ -73,12 +41,12 @@ struct Params {
 template <class Step>
 void run(benchmark::State& state, Params& p, Step&& step) {
   step();  // warm-up
-  const long before = g_allocs.load();
+  const long before = alloc_counter::count();
   for (auto _ : state) {
     step();
     benchmark::ClobberMemory();
   }
-  state.counters["allocs"] = static_cast<double>(g_allocs.load() - before);
+  state.counters["allocs"] = static_cast<double>(alloc_counter::count() - before);
   state.SetItemsProcessed(state.iterations() * p.count());
 }
 
