@@ -52,3 +52,11 @@ if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/rollout.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(app.rollout PROPERTIES LABELS "unit;app")
 endif()
+if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
+  # The paper's data-ratio study end to end: examples/sweeps/data_ratio.json on a tiny Pendulum
+  # dataset (2 fractions x 2 seeds x 2 variants, seconds), `report --table ratio`, bad input.
+  add_test(NAME app.data_ratio
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/data_ratio.sh $<TARGET_FILE:synthrl_app>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/../examples/sweeps/data_ratio.json)
+  set_tests_properties(app.data_ratio PROPERTIES LABELS "unit;app")
+endif()

@@ -1,4 +1,8 @@
-// `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex]`
+// `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex] [--table main|ratio]`
+//   main:  rows dataset, columns variant (runs on a data fraction x < 1 are the column
+//          "<variant> frac<x>", never pooled with full-data runs);
+//   ratio: the paper's data-ratio study: rows dataset, one column group per variant with a column
+//          per fine-tuning data fraction (config.json's "data_fraction").
 // `synthrl plot RUNS_DIR... --out curves.png|svg [--column normalized_score]`
 #include <algorithm>
 #include <cmath>
@@ -29,8 +33,8 @@ std::string speed_table(const std::vector<std::string>& dirs, const std::string&
     if (rows.empty() || !std::any_of(rows.front().values.begin(), rows.front().values.end(),
                                      [](const auto& kv) { return kv.first == "normalized_score"; }))
       continue;
-    for (const auto& row : rows) curves[r.dataset][r.variant][row.update].push_back(synthrl::RunDir::value(row, "normalized_score"));
-    if (r.variant == baseline) base_final[r.dataset].push_back(run.final_of("normalized_score"));
+    for (const auto& row : rows) curves[r.dataset][r.variant_label()][row.update].push_back(synthrl::RunDir::value(row, "normalized_score"));
+    if (r.variant_label() == baseline) base_final[r.dataset].push_back(run.final_of("normalized_score"));
   }
   if (base_final.empty())
     synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--speed-baseline", baseline, "a variant present in the runs");
@@ -65,7 +69,7 @@ std::string speed_table(const std::vector<std::string>& dirs, const std::string&
 void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   struct Opts {
     std::vector<std::string> dirs;
-    std::string metric = "final", format = "markdown", speed_baseline;
+    std::string metric = "final", format = "markdown", table = "main", speed_baseline;
     double speed_fraction = 0.9;
   };
   auto o = std::make_shared<Opts>();
@@ -74,12 +78,19 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   cmd->add_option("--metric", o->metric, "final (mean of the last four evaluations) or best")
       ->check(CLI::IsMember({"final", "best"}));
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"markdown", "csv", "latex"}));
+  cmd->add_option("--table", o->table,
+                  "main: rows dataset, columns variant; ratio: the paper's data-ratio study, rows dataset, "
+                  "a column group per variant with a column per fine-tuning data fraction (--data-fraction)")
+      ->check(CLI::IsMember({"main", "ratio"}));
   cmd->add_option("--speed-baseline", o->speed_baseline,
                   "Instead: updates each variant needs to reach 90% of this variant's final score");
   cmd->add_option("--speed-fraction", o->speed_fraction, "Fraction of the baseline's final score")
       ->check(CLI::Range(0.0, 10.0));
   cmd->callback([o, &ctx] {
     if (!o->speed_baseline.empty()) {
+      if (o->table != "main")
+        synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--table with --speed-baseline", o->table,
+                                                "main (the speed table is its own table)");
       std::cout << speed_table(o->dirs, o->speed_baseline, o->speed_fraction);
       return;
     }
@@ -87,12 +98,14 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
     for (const auto& r : find_runs(o->dirs, "summary.json")) {
       const auto& v = r.summary[o->metric];
       if (!v.is_number()) continue;
-      recs.push_back({r.dataset, r.variant, r.seed, v.get<double>()});
+      if (o->table == "ratio") recs.push_back({r.dataset, r.variant, r.seed, v.get<double>(), r.data_fraction});
+      else recs.push_back({r.dataset, r.variant_label(), r.seed, v.get<double>()});
     }
     if (recs.empty())
       synthrl::fail<synthrl::DataError>("synthrl report", "no finished runs (summary.json) under the given directories");
-    synthrl::ResultTable table(recs);
-    std::cout << table.render(o->format, o->metric == "final" ? "Average Last Four" : "Best Score");
+    const std::string metric = o->metric == "final" ? "Average Last Four" : "Best Score";
+    if (o->table == "ratio") std::cout << synthrl::RatioTable(recs).render(o->format, metric);
+    else std::cout << synthrl::ResultTable(recs).render(o->format, metric);
     (void)ctx;
   });
 }
@@ -122,7 +135,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
                                                     [&](const auto& kv) { return kv.first == o->column; });
       if (!has) continue;
       for (const auto& row : rows)
-        curves[r.dataset][r.variant][row.update].push_back(synthrl::RunDir::value(row, o->column));
+        curves[r.dataset][r.variant_label()][row.update].push_back(synthrl::RunDir::value(row, o->column));
     }
     if (curves.empty())
       synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv with column \"" + o->column + "\" under the given directories");

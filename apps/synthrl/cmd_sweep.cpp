@@ -46,7 +46,8 @@ bool run_cell(const SweepCell& c, int threads) {
   fs::create_directories(c.dir);
   const fs::path log = c.dir / "log.txt";
   synthrl::JsonObject cell;
-  cell.set("dataset", c.dataset).set("variant", c.variant).set("seed", c.seed).set("index", static_cast<std::int64_t>(c.index));
+  cell.set("dataset", c.dataset).set("variant", c.variant).set("seed", c.seed).set("index", static_cast<std::int64_t>(c.index))
+      .raw("data_fraction", synthrl::format_fraction(c.data_fraction));
   if (c.has_pretrain) cell.set("pretrain", c.pretrain.dir.string());
   synthrl::write_file_atomic((c.dir / "cell.json").string(), cell.dump(2) + "\n");
   if (c.has_pretrain) {
@@ -99,7 +100,7 @@ void setup(CLI::App& parent, Context& ctx) {
     bool dry = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = parent.add_subcommand("sweep", "Grid of runs on a local pool of processes or a Slurm job array");
+  auto* cmd = parent.add_subcommand("sweep", "Grid of runs (datasets x variants x data fractions x seeds) on a local pool of processes or a Slurm job array");
   cmd->add_option("sweep", o->file, "SWEEP.json")->required()->check(CLI::ExistingFile);
   cmd->add_option("--jobs", o->jobs, "Runs at once on this machine")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", o->threads, "Threads per run (default: cores / jobs)")->check(CLI::NonNegativeNumber);
@@ -116,7 +117,8 @@ void setup(CLI::App& parent, Context& ctx) {
       nlohmann::json cells = nlohmann::json::array();
       for (const auto& c : plan.cells) {
         nlohmann::json jc = {{"index", c.index}, {"dataset", c.dataset}, {"variant", c.variant},
-                             {"seed", c.seed}, {"dir", c.dir.string()}, {"train", c.train.args}};
+                             {"seed", c.seed}, {"data_fraction", c.data_fraction}, {"dir", c.dir.string()},
+                             {"train", c.train.args}};
         if (c.has_pretrain)
           jc["pretrain"] = {{"hash", c.pretrain.hash}, {"dir", c.pretrain.dir.string()},
                             {"generate", c.pretrain.steps[0].args}, {"pretrain", c.pretrain.steps[1].args}};

@@ -4,6 +4,8 @@
 // labels come from cell.json (written by `synthrl sweep`: {"dataset","variant","seed"}) or,
 // for hand-made runs, from config.json: dataset = "dataset_name" | stem of "dataset" | "env",
 // variant = "variant" | "<algorithm>" + "+pretrained" when "init" is set, seed = "seed".
+// The fine-tuning data fraction (the paper's data-ratio study) is config.json's "data_fraction"
+// (what the run trained on), else cell.json's, else 1.
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/eval/report.hpp"
 
 namespace synthrl::app {
 
@@ -20,7 +23,14 @@ struct RunInfo {
   std::filesystem::path dir;
   std::string dataset, variant;
   std::int64_t seed = 0;
+  double data_fraction = 1.0;  // fraction of the offline data fine-tuned on
   nlohmann::json summary;  // empty when the run has no summary.json yet
+
+  /// The variant, tagged " frac<x>" when the run used a fraction x < 1 of the data, so that tables
+  /// and plots over mixed fractions never pool them into one entry.
+  std::string variant_label() const {
+    return data_fraction == 1.0 ? variant : variant + " frac" + format_fraction(data_fraction);
+  }
 };
 
 inline nlohmann::json read_json_file(const std::filesystem::path& p) {
@@ -46,6 +56,8 @@ inline RunInfo describe_run(const std::filesystem::path& dir) {
     r.dataset = str(cell, "dataset");
     r.variant = str(cell, "variant");
     r.seed = cell.value("seed", std::int64_t{0});
+    if (cell.contains("data_fraction") && cell["data_fraction"].is_number())
+      r.data_fraction = cell["data_fraction"].get<double>();
   } else {
     r.dataset = str(cfg, "dataset_name");
     if (r.dataset.empty() && !str(cfg, "dataset").empty())
@@ -58,6 +70,11 @@ inline RunInfo describe_run(const std::filesystem::path& dir) {
     }
     r.seed = cfg.contains("seed") && cfg["seed"].is_number_integer() ? cfg["seed"].get<std::int64_t>() : 0;
   }
+  if (cfg.contains("data_fraction") && cfg["data_fraction"].is_number())
+    r.data_fraction = cfg["data_fraction"].get<double>();
+  if (!(r.data_fraction > 0.0 && r.data_fraction <= 1.0))
+    fail<DataError>("describe_run", "data_fraction " + std::to_string(r.data_fraction) + " of " + dir.string() +
+                                        " is not in (0, 1]");
   if (r.dataset.empty()) r.dataset = dir.parent_path().filename().string();
   if (r.variant.empty()) r.variant = "run";
   if (std::filesystem::exists(dir / "summary.json")) r.summary = read_json_file(dir / "summary.json");

@@ -1,13 +1,16 @@
 #pragma once
 // Sweep planning for `synthrl sweep SWEEP.json`: expands the grid
-//   datasets x variants x seeds
-// into cells, each one run directory with a stable name <out>/<dataset>/<variant>/seed<seed>,
+//   datasets x variants x data fractions x seeds
+// into cells, each one run directory with a stable name <out>/<dataset>/<variant>/seed<seed>
+// (<out>/<dataset>/<variant>/frac<x>/seed<seed> for a data fraction x < 1),
 // and the program invocations that produce it:
 //   1. (pre-trained variants) `synthrl generate ...` + `synthrl pretrain ...`, shared by every cell
 //      that needs the same pre-training: the directory is <out>/_pretrain/<hash> where <hash> is a
 //      content hash of the whole pre-training config (algorithm, generator, pre-training flags,
 //      downstream env for CQL, seed) — never a name that hides the seed or the dataset;
-//   2. `synthrl train <algorithm> ...` with the dataset, the seed and every flag of "train".
+//   2. `synthrl train <algorithm> ...` with the dataset, the seed, `--data-fraction x` (x < 1) and
+//      every flag of "train". The fraction never enters the pre-training hash: pre-training does
+//      not see the offline data, so every fraction shares it.
 //
 // SWEEP.json:
 // {
@@ -22,6 +25,8 @@
 //      "pretrain": {"updates": 1000}, "train": {...overrides...}}
 //   ],
 //   "seeds": [0, 1, 2],
+//   "data_fraction": [0.1, 0.5, 1],          // optional (default 1): the paper's data-ratio study;
+//                                           // episodes picked by "train": {"fraction-mode": ...}
 //   "train": {"updates": 20000, "eval-every": 1000, "eval-episodes": 10},   // flags of `train`
 //   "pretrain_seed": 0,        // optional: one pre-training for all seeds (else per seed)
 //   "slurm": {"time": "48:00:00", "mem": "8G", "cpus": 2, "partition": "cpu"}  // optional
@@ -30,9 +35,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "runs.hpp"
@@ -56,6 +63,7 @@ struct SweepCell {
   std::size_t index = 0;
   std::string dataset, variant;
   std::int64_t seed = 0;
+  double data_fraction = 1.0;
   std::filesystem::path dir;
   bool has_pretrain = false;
   PretrainPlan pretrain;
@@ -136,6 +144,35 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
   if (!variants.is_array() || variants.empty()) fail<InvalidArgument>(where, "variants", variants.dump(), "a non-empty array");
   if (!seeds.is_array() || seeds.empty()) fail<InvalidArgument>(where, "seeds", seeds.dump(), "a non-empty array of integers");
   const nlohmann::json train = j.value("train", nlohmann::json::object());
+  // The data-ratio axis: a number or a non-empty array of numbers in (0, 1], distinct.
+  std::vector<double> fractions;
+  if (j.contains("data_fraction")) {
+    const auto& f = j["data_fraction"];
+    const nlohmann::json list = f.is_array() ? f : nlohmann::json::array({f});
+    if (list.empty()) fail<InvalidArgument>(where, "data_fraction", f.dump(), "a number or a non-empty array of numbers in (0, 1]");
+    for (const auto& x : list) {
+      if (!x.is_number() || !(x.get<double>() > 0.0 && x.get<double>() <= 1.0))
+        fail<InvalidArgument>(where, "data_fraction", x.dump(), "a number in (0, 1]");
+      if (std::find(fractions.begin(), fractions.end(), x.get<double>()) != fractions.end())
+        fail<InvalidArgument>(where, "data_fraction", f.dump(), "distinct fractions");
+      fractions.push_back(x.get<double>());
+    }
+  } else {
+    fractions.push_back(1.0);
+  }
+  auto no_fraction_flag = [&](const nlohmann::json& flags, const std::string& at) {
+    if (flags.is_object() && flags.contains("data-fraction"))
+      fail<InvalidArgument>(where, at + ".data-fraction", flags["data-fraction"].dump(),
+                            "the top-level \"data_fraction\" axis (it names the run directories)");
+  };
+  no_fraction_flag(train, "train");
+  // Per (dataset, variant): every fraction, and every seed inside it.
+  std::vector<std::pair<double, std::int64_t>> grid;
+  for (const double f : fractions)
+    for (const auto& s : seeds) {
+      if (!s.is_number_integer()) fail<InvalidArgument>(where, "seed", s.dump(), "an integer");
+      grid.emplace_back(f, s.get<std::int64_t>());
+    }
   const std::string kind = p.algorithm == "cql" ? "transitions" : "tokens";
   const std::string pre_cmd = p.algorithm == "cql" ? "cql" : "gpt";
 
@@ -151,14 +188,17 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
       const bool pre = v.contains("generate") || v.contains("pretrain");
       if (pre && !(v.contains("generate") && v.contains("pretrain")))
         fail<InvalidArgument>(where, "variant " + vname, "only one of generate/pretrain", "both \"generate\" and \"pretrain\"");
-      for (const auto& s : seeds) {
-        if (!s.is_number_integer()) fail<InvalidArgument>(where, "seed", s.dump(), "an integer");
+      if (v.contains("train")) no_fraction_flag(v["train"], "variant " + vname + " train");
+      for (const auto& [frac, seed] : grid) {
         SweepCell c;
         c.index = p.cells.size();
         c.dataset = dname;
         c.variant = vname;
-        c.seed = s.get<std::int64_t>();
-        c.dir = p.out / safe_label(dname) / safe_label(vname) / ("seed" + std::to_string(c.seed));
+        c.seed = seed;
+        c.data_fraction = frac;
+        c.dir = p.out / safe_label(dname) / safe_label(vname);
+        if (frac != 1.0) c.dir /= "frac" + format_fraction(frac);
+        c.dir /= "seed" + std::to_string(c.seed);
         c.train.args = {"--quiet", "train", p.algorithm, "--dataset", file.string(), "--env", env};
         if (pre) {
           c.has_pretrain = true;
@@ -182,6 +222,7 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
         nlohmann::json merged = train;
         if (v.contains("train")) merged.merge_patch(v["train"]);
         append_flags(c.train.args, merged, "train");
+        if (frac != 1.0) c.train.args.insert(c.train.args.end(), {"--data-fraction", format_fraction(frac)});
         c.train.args.insert(c.train.args.end(), {"--seed", std::to_string(c.seed), "--out", c.dir.string()});
         p.cells.push_back(std::move(c));
       }

@@ -4,14 +4,20 @@
 /// per-run metric (final or best normalised score), an Average row (mean over datasets of the
 /// per-dataset means; its ± is the mean of the per-dataset stds, as the paper's tables), and the
 /// best entry of each row marked. Output as markdown, csv or LaTeX.
-/// Also: updates needed to reach 90% of the baseline's final score (the paper's speed table).
+/// Also: updates needed to reach 90% of the baseline's final score (the paper's speed table), and
+/// the paper's data-ratio study as a table (RatioTable): rows per dataset, one column group per
+/// variant with a column per fine-tuning data fraction, the best variant of each (row, fraction)
+/// marked.
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
@@ -24,7 +30,26 @@ struct RunRecord {
   std::string variant;  ///< column label, e.g. "CQL+MDP"
   std::int64_t seed = 0;
   double value = 0.0;   ///< the chosen metric (final or best)
+  double fraction = 1.0;  ///< fraction of the offline data fine-tuned on (RatioTable columns)
 };
+
+/// Shortest decimal text that reads back as `x` ("0.1", "0.25", "1"): fractions in run-directory
+/// names and table headers.
+inline std::string format_fraction(double x) {
+  char b[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(b, sizeof b, "%.*g", digits, x);
+    if (std::strtod(b, nullptr) == x) break;
+  }
+  return b;
+}
+
+/// A fraction as a percentage for table headers: 0.1 -> "10%", 0.125 -> "12.5%".
+inline std::string format_percent(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g%%", 100.0 * x);
+  return b;
+}
 
 struct Cell {
   double mean = std::nan(""), std = std::nan("");
@@ -44,6 +69,16 @@ inline Cell aggregate(const std::vector<double>& v) {
   c.std = std::sqrt(ss / static_cast<double>(v.size()));
   return c;
 }
+
+namespace report_detail {
+inline std::string fmt1(double v) {
+  if (!std::isfinite(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f", v);
+  return b;
+}
+inline double round1(double v) { return std::round(v * 10) / 10; }
+}  // namespace report_detail
 
 class ResultTable {
  public:
@@ -98,12 +133,7 @@ class ResultTable {
   }
 
  private:
-  static std::string fmt(double v) {
-    if (!std::isfinite(v)) return "-";
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f", v);
-    return b;
-  }
+  static std::string fmt(double v) { return report_detail::fmt1(v); }
   // Index of the best column of a row (rounded to the printed precision; ties all marked).
   std::vector<bool> best_mask(const std::vector<Cell>& row) const {
     double best = -INFINITY;
@@ -186,6 +216,187 @@ class ResultTable {
 
   std::vector<std::string> datasets_, variants_;
   std::map<std::pair<std::string, std::string>, Cell> cells_;
+};
+
+/// The paper's data-ratio study: rows per dataset (sorted) and an Average row (as ResultTable:
+/// mean of the per-dataset means, ± the mean of the per-dataset stds), one column group per
+/// variant with a column per fine-tuning data fraction (ascending), cells "mean ± std over
+/// seeds". In each row the best variant at each fraction is marked (rounded to the printed
+/// precision; ties all marked): the question is whether pre-training helps at that data ratio.
+class RatioTable {
+ public:
+  struct Column {
+    std::string variant;
+    double fraction = 1.0;
+  };
+
+  /// `variant_order` fixes the group order (others follow alphabetically). Every record's
+  /// fraction must be in (0, 1].
+  explicit RatioTable(const std::vector<RunRecord>& runs, std::vector<std::string> variant_order = {}) {
+    std::map<Key, std::vector<double>> groups;
+    std::set<std::string> vs;
+    std::set<std::pair<std::string, double>> cols;
+    std::set<double> fr;
+    for (const auto& r : runs) {
+      if (!(r.fraction > 0.0 && r.fraction <= 1.0))
+        fail<InvalidArgument>("RatioTable::RatioTable", "fraction of " + r.dataset + "/" + r.variant, r.fraction,
+                              "in (0, 1]");
+      groups[{r.dataset, r.variant, r.fraction}].push_back(r.value);
+      if (std::find(datasets_.begin(), datasets_.end(), r.dataset) == datasets_.end())
+        datasets_.push_back(r.dataset);
+      vs.insert(r.variant);
+      cols.insert({r.variant, r.fraction});
+      fr.insert(r.fraction);
+    }
+    std::sort(datasets_.begin(), datasets_.end());
+    std::vector<std::string> variants;
+    for (const auto& v : variant_order)
+      if (vs.count(v)) variants.push_back(v);
+    for (const auto& v : vs)
+      if (std::find(variants.begin(), variants.end(), v) == variants.end()) variants.push_back(v);
+    fractions_.assign(fr.begin(), fr.end());
+    for (const auto& v : variants)
+      for (double f : fractions_)
+        if (cols.count({v, f})) columns_.push_back({v, f});
+    for (const auto& [key, values] : groups) cells_[key] = aggregate(values);
+  }
+
+  const std::vector<std::string>& datasets() const { return datasets_; }
+  const std::vector<Column>& columns() const { return columns_; }
+  const std::vector<double>& fractions() const { return fractions_; }  ///< distinct, ascending
+  Cell cell(const std::string& dataset, const std::string& variant, double fraction) const {
+    auto it = cells_.find({dataset, variant, fraction});
+    return it == cells_.end() ? Cell{} : it->second;
+  }
+  /// Average row entry (NaN when a dataset lacks this variant and fraction).
+  Cell average(const std::string& variant, double fraction) const {
+    Cell c;
+    double sm = 0, ss = 0;
+    for (const auto& d : datasets_) {
+      const Cell x = cell(d, variant, fraction);
+      if (x.n == 0) return Cell{};
+      sm += x.mean;
+      ss += x.std;
+      c.n += x.n;
+    }
+    const double k = static_cast<double>(datasets_.size());
+    c.mean = sm / k;
+    c.std = ss / k;
+    return c;
+  }
+
+  /// Format: "markdown" (headers "<variant> <percent>"), "latex" (a \multicolumn row of variants
+  /// over a row of percentages) or "csv" (one line per cell: dataset,variant,fraction,mean,std,
+  /// seeds,best).
+  std::string render(const std::string& format, const std::string& metric_name) const {
+    if (format == "markdown") return render_markdown(metric_name);
+    if (format == "latex") return render_latex(metric_name);
+    if (format == "csv") return render_csv();
+    fail<InvalidArgument>("RatioTable::render", "format", format, "markdown, csv or latex");
+  }
+
+ private:
+  using Key = std::tuple<std::string, std::string, double>;
+
+  std::vector<std::pair<std::string, std::vector<Cell>>> rows() const {
+    std::vector<std::pair<std::string, std::vector<Cell>>> out;
+    for (const auto& d : datasets_) {
+      std::vector<Cell> r;
+      for (const auto& c : columns_) r.push_back(cell(d, c.variant, c.fraction));
+      out.emplace_back(d, r);
+    }
+    std::vector<Cell> avg;
+    for (const auto& c : columns_) avg.push_back(average(c.variant, c.fraction));
+    out.emplace_back("Average", avg);
+    return out;
+  }
+  // Best variant of a row at each fraction.
+  std::vector<bool> best_mask(const std::vector<Cell>& row) const {
+    std::map<double, double> best;
+    for (std::size_t i = 0; i < row.size(); ++i)
+      if (row[i].n) {
+        auto [it, fresh] = best.emplace(columns_[i].fraction, report_detail::round1(row[i].mean));
+        if (!fresh) it->second = std::max(it->second, report_detail::round1(row[i].mean));
+      }
+    std::vector<bool> m;
+    for (std::size_t i = 0; i < row.size(); ++i)
+      m.push_back(row[i].n && report_detail::round1(row[i].mean) == best.at(columns_[i].fraction));
+    return m;
+  }
+  std::string render_markdown(const std::string& metric) const {
+    using report_detail::fmt1;
+    std::string s = "| " + metric;
+    for (const auto& c : columns_) s += " | " + c.variant + " " + format_percent(c.fraction);
+    s += " |\n|---";
+    for (std::size_t i = 0; i < columns_.size(); ++i) s += "|---";
+    s += "|\n";
+    for (const auto& [name, cells] : rows()) {
+      const auto best = best_mask(cells);
+      s += "| " + name;
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        const auto& c = cells[i];
+        const std::string m = best[i] ? "**" + fmt1(c.mean) + "**" : fmt1(c.mean);
+        s += " | " + (c.n ? m + " ± " + fmt1(c.std) : std::string("-"));
+      }
+      s += " |\n";
+    }
+    return s;
+  }
+  std::string render_latex(const std::string& metric) const {
+    using report_detail::fmt1;
+    // Column groups: consecutive columns of one variant.
+    std::vector<std::pair<std::string, std::size_t>> groups;
+    for (const auto& c : columns_) {
+      if (groups.empty() || groups.back().first != c.variant) groups.emplace_back(c.variant, 0);
+      ++groups.back().second;
+    }
+    std::string spec = "l";
+    for (const auto& g : groups) spec += "|" + std::string(g.second, 'c');
+    std::string s = "\\begin{tabular}{" + spec + "}\n";
+    for (const auto& g : groups) s += " & \\multicolumn{" + std::to_string(g.second) + "}{c}{" + g.first + "}";
+    s += " \\\\\n" + metric;
+    for (const auto& c : columns_) {
+      std::string p = format_percent(c.fraction);
+      p.insert(p.size() - 1, "\\");
+      s += " & " + p;
+    }
+    s += " \\\\\n\\hline\n";
+    const auto all = rows();
+    for (std::size_t r = 0; r < all.size(); ++r) {
+      if (r + 1 == all.size()) s += "\\hline\n";
+      const auto& [name, cells] = all[r];
+      const auto best = best_mask(cells);
+      s += name;
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        const auto& c = cells[i];
+        if (!c.n) {
+          s += " & -";
+          continue;
+        }
+        s += " & " + (best[i] ? "\\textbf{" + fmt1(c.mean) + "}" : fmt1(c.mean)) + " $\\pm$ " + fmt1(c.std);
+      }
+      s += " \\\\\n";
+    }
+    return s + "\\end{tabular}\n";
+  }
+  std::string render_csv() const {
+    std::string s = "dataset,variant,fraction,mean,std,seeds,best\n";
+    for (const auto& [name, cells] : rows()) {
+      const auto best = best_mask(cells);
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        const auto& c = cells[i];
+        char b[96];
+        std::snprintf(b, sizeof b, "%.6g,%.6g,%zu,%d", c.mean, c.std, c.n, best[i] ? 1 : 0);
+        s += name + "," + columns_[i].variant + "," + format_fraction(columns_[i].fraction) + "," + b + "\n";
+      }
+    }
+    return s;
+  }
+
+  std::vector<std::string> datasets_;
+  std::vector<Column> columns_;
+  std::vector<double> fractions_;
+  std::map<Key, Cell> cells_;
 };
 
 /// First update at which a learning curve (update, score) reaches `target` (the paper's
