@@ -72,7 +72,7 @@ class CqlCritic {
     check_same_shape("CqlCritic::backward_next_obs", "dpred", dpred, pred_);
     const Mat<T>& h = net_.features();
     next_obs_.weight_grad().noalias() += dpred.transpose() * h;
-    next_obs_.bias_grad() += dpred.colwise().sum();
+    for (Index r = 0; r < dpred.rows(); ++r) next_obs_.bias_grad() += dpred.row(r);
     dh_.noalias() = dpred * next_obs_.weight();
     net_.backward_features(dh_, h.rows(), h.rows(), 0);
   }

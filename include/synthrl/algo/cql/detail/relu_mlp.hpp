@@ -110,7 +110,7 @@ class ReluMlp {
             grad_rows, "in [0, N]");
     const Index g = grad_rows;
     L.weight_grad().noalias() += dy.topRows(g).transpose() * hL.topRows(g);
-    L.bias_grad() += dy.topRows(g).colwise().sum();
+    add_row_sums(dy, g, L.bias_grad());
     Mat<T>& dh = dz_.back();  // written in place: backward_hidden starts from it
     dh.resize(hL.rows(), hL.cols());
     if (L.out_features() == 1) {
@@ -149,6 +149,13 @@ class ReluMlp {
   }
 
  private:
+  // acc += sum of the first g rows of m (contiguous row adds; a column-wise sum of a
+  // row-major matrix would walk it with a stride).
+  template <class M>
+  static void add_row_sums(const M& m, Index g, RowVec<T>& acc) {
+    for (Index r = 0; r < g; ++r) acc += m.row(r);
+  }
+
   // Back-propagation through the hidden layers from dL/dh_L held in dz_.back().
   void backward_hidden(Index grad_rows, Index dx_row0, Index dx_col0) {
     const Index N = x_.rows();
@@ -162,11 +169,11 @@ class ReluMlp {
       Mat<T>& dz = dz_[kk];
       const Mat<T>& hk1 = h_[kk];  // output of layer kk
       if (kk + 1 < h_.size()) dz.noalias() = dz_[kk + 1] * layers_[kk + 1].weight();
-      dz.array() *= (hk1.array() > T(0)).template cast<T>();
+      dz = (hk1.array() > T(0)).select(dz.array(), T(0));  // ReLU'(z) = [h > 0]
       const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
       Linear<T>& L = layers_[kk];
       L.weight_grad().noalias() += dz.topRows(g).transpose() * hin.topRows(g);
-      L.bias_grad() += dz.topRows(g).colwise().sum();
+      add_row_sums(dz, g, L.bias_grad());
     }
     const Index nr = N - dx_row0, nc = in_features() - dx_col0;
     dx_.resize(nr, nc);
