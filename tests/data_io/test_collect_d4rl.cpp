@@ -3,11 +3,11 @@
 // policy, and a write/read round trip that keeps every key.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <numbers>
 #include <string>
-#include <unistd.h>
 
 #include "synthrl/data/collect.hpp"
 #include "synthrl/data/d4rl.hpp"
@@ -160,7 +160,8 @@ TEST_CASE("collect_dataset: ARS data carry the folded linear policy and its log-
   CHECK(it <= rep.ars_iterations);
   CHECK(x.at("metadata/policy/nonlinearity").text == "none");
   CHECK(x.at("metadata/policy/output_distribution").text == "clipped_gaussian");
-  const NdArray &w = x.at("metadata/policy/last_fc/weight"), &b = x.at("metadata/policy/last_fc/bias");
+  const NdArray &w = x.at("metadata/policy/last_fc/weight"),
+                &b = x.at("metadata/policy/last_fc/bias");
   const NdArray& ls = x.at("metadata/policy/last_fc_log_std/bias");
   REQUIRE(w.shape == std::vector<std::size_t>{3, 11});
   REQUIRE(b.shape == std::vector<std::size_t>{3});

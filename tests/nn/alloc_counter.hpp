@@ -12,8 +12,8 @@ std::atomic<long> g_eigen_failures{0};
 }  // namespace
 
 #define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                          \
-  do {                                           \
+#define eigen_assert(x)                            \
+  do {                                             \
     if (!static_cast<bool>(x)) ++g_eigen_failures; \
   } while (false)
 

@@ -44,9 +44,8 @@ inline double log_normal_cdf(double x) {
 }
 
 /// log p(a | mean) of the clipped Gaussian (file header). a, mean, low, high: (A); σ > 0.
-inline double clipped_gaussian_log_prob(const Vec<double>& a, const Vec<double>& mean,
-                                        double sigma, const Vec<double>& low,
-                                        const Vec<double>& high) {
+inline double clipped_gaussian_log_prob(const Vec<double>& a, const Vec<double>& mean, double sigma,
+                                        const Vec<double>& low, const Vec<double>& high) {
   require(sigma > 0.0, "clipped_gaussian_log_prob", "sigma", sigma, "> 0");
   const double c = -std::log(sigma) - 0.5 * std::log(2.0 * std::numbers::pi);
   double lp = 0.0;
@@ -160,10 +159,9 @@ class ScriptedBehaviour {
     const double lu = eps_ > 0.0 && !on_box_boundary(a, low_, high_)
                           ? std::log(eps_) + uniform_log_prob(low_, high_)
                           : kNegInf;
-    const double lg = eps_ < 1.0 && sigma_ > 0.0 ? std::log1p(-eps_) +
-                                                       clipped_gaussian_log_prob(a, m, sigma_,
-                                                                                 low_, high_)
-                                                 : kNegInf;
+    const double lg = eps_ < 1.0 && sigma_ > 0.0
+                          ? std::log1p(-eps_) + clipped_gaussian_log_prob(a, m, sigma_, low_, high_)
+                          : kNegInf;
     const double hi = std::max(lu, lg);
     if (hi == kNegInf) return kNegInf;
     return hi + std::log(std::exp(lu - hi) + std::exp(lg - hi));
@@ -190,7 +188,8 @@ inline std::map<std::string, NdArray> linear_policy_metadata(const LinearPolicy&
     v.reserve(static_cast<std::size_t>(m.size()));
     for (Index r = 0; r < m.rows(); ++r)
       for (Index c = 0; c < m.cols(); ++c) v.push_back(m(r, c));
-    return NdArray::from(v, {static_cast<std::size_t>(m.rows()), static_cast<std::size_t>(m.cols())});
+    return NdArray::from(v,
+                         {static_cast<std::size_t>(m.rows()), static_cast<std::size_t>(m.cols())});
   };
   auto vec = [](const Vec<double>& x) {
     return NdArray::from(std::vector<double>(x.data(), x.data() + x.size()),
@@ -219,8 +218,8 @@ inline std::map<std::string, NdArray> linear_policy_metadata(const LinearPolicy&
 }
 
 /// `metadata/policy/*` of a scripted classic-control behaviour: no network, only the mixture.
-inline std::map<std::string, NdArray> scripted_policy_metadata(const std::string& env,
-                                                               double sigma, double eps) {
+inline std::map<std::string, NdArray> scripted_policy_metadata(const std::string& env, double sigma,
+                                                               double eps) {
   std::map<std::string, NdArray> m;
   const std::string k = "metadata/policy/";
   m[k + "mean"] = NdArray::string("scripted " + env + " expert (noise-free)");
