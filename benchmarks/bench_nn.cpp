@@ -28,26 +28,13 @@
 #include <cstdlib>
 #include <new>
 
+#include "../tests/support/alloc_counter.hpp"
 #include "synthrl/nn/causal_self_attention.hpp"
 #include "synthrl/nn/gpt.hpp"
 #include "synthrl/nn/gpt_block.hpp"
 #include "synthrl/nn/linear.hpp"
 #include "synthrl/nn/mlp.hpp"
 
-namespace {
-std::atomic<long> g_allocs{0};
-}
-// Counting allocator for the "allocs" counter.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 using namespace synthrl;
 
@@ -86,9 +73,9 @@ void run(benchmark::State& state, double flops_per_step, Index tokens, Step&& st
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = process_cpu_seconds();
   for (auto _ : state) {
-    const long a = g_allocs.load(std::memory_order_relaxed);
+    const long a = alloc_counter::count();
     step();
-    allocs += g_allocs.load(std::memory_order_relaxed) - a;
+    allocs += alloc_counter::count() - a;
     ++steps;
   }
   const double cpu = process_cpu_seconds() - c0;

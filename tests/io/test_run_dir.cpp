@@ -1,9 +1,12 @@
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "synthrl/io/atomic_file.hpp"
 #include "synthrl/io/json_writer.hpp"
 #include "synthrl/io/run_dir.hpp"
 
@@ -68,4 +71,34 @@ TEST_CASE("RunDir: resume reads progress back and truncates rows after the check
   ProgressRow bad{400, 1.0, {{"other", 1.0}}};
   CHECK_THROWS_AS(third.append(bad), InvalidArgument);
   fs::remove_all(d);
+}
+
+TEST_CASE("AtomicFile: commit publishes, no commit leaves the target alone, modes follow the umask", "[io]") {
+  const fs::path dir = fresh_dir("atomic_file");
+  fs::create_directories(dir);
+  const std::string target = (dir / "out.txt").string();
+  {
+    AtomicFile a(target), b(target);
+    CHECK(a.temp_path() != b.temp_path());  // concurrent writers never share a temporary
+    std::ofstream(a.temp_path()) << "first";
+    a.commit();
+    CHECK_THROWS_AS(a.commit(), LogicError);
+  }  // b is discarded: its temporary goes, the committed target stays
+  std::ifstream in(target);
+  std::string text;
+  in >> text;
+  CHECK(text == "first");
+  std::size_t entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) entries += e.is_regular_file();
+  CHECK(entries == 1);
+  const ::mode_t mask = ::umask(022);
+  {
+    AtomicFile c(target);
+    std::ofstream(c.temp_path()) << "second";
+    c.commit();
+  }
+  ::umask(mask);
+  CHECK((fs::status(target).permissions() & fs::perms::all) ==
+        (fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read));
+  CHECK_THROWS_AS(AtomicFile((dir / "missing" / "x").string()), IoError);
 }

@@ -7,13 +7,16 @@
 ///   f.commit();                          // rename(temp, target): atomic on POSIX file systems
 ///   // destroyed without commit(): the temporary file is removed, the target is untouched.
 ///
-/// The temporary name is unique (mkstemp), so concurrent writers of the same target never share a
+/// The temporary name is unique (created with O_EXCL), so concurrent writers of the same target never share a
 /// temporary file; the last commit wins. Needs only POSIX and the standard library (no HDF5).
 
-#include <stdlib.h>  // mkstemp
+#include <fcntl.h>   // open
 #include <unistd.h>  // close, fsync
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -21,7 +24,6 @@
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <vector>
 
 #include "synthrl/core/error.hpp"
 
@@ -35,15 +37,30 @@ class AtomicFile {
   explicit AtomicFile(std::string target) : target_(std::move(target)) {
     if (target_.empty())
       throw IoError("AtomicFile::AtomicFile: empty path (got \"\", expected a file name)");
-    std::string pattern = target_ + ".tmp-XXXXXX";
-    std::vector<char> buf(pattern.begin(), pattern.end());
-    buf.push_back('\0');
-    const int fd = ::mkstemp(buf.data());
-    if (fd < 0)
-      throw IoError("AtomicFile::AtomicFile: cannot create a temporary file beside '" + target_ +
-                    "' (" + std::strerror(errno) + ")");
-    ::close(fd);
-    temp_ = buf.data();
+    // Like mkstemp (unique name, O_EXCL) but with mode 0666 minus the umask, as a plain open()
+    // gives, where mkstemp would make every written file 0600.
+    static std::atomic<std::uint64_t> counter{0};
+    const auto clock = static_cast<std::uint64_t>(
+        std::chrono::steady_clock::now().time_since_epoch().count());
+    for (int attempt = 0;; ++attempt) {
+      std::uint64_t h = clock ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
+                        (counter.fetch_add(1) * 0x9e3779b97f4a7c15ULL);
+      h ^= h >> 29;
+      h *= 0xbf58476d1ce4e5b9ULL;
+      h ^= h >> 32;
+      char suffix[8];
+      std::snprintf(suffix, sizeof suffix, "%06llx", static_cast<unsigned long long>(h & 0xffffff));
+      const std::string name = target_ + ".tmp-" + suffix;
+      const int fd = ::open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+      if (fd >= 0) {
+        ::close(fd);
+        temp_ = name;
+        break;
+      }
+      if (errno != EEXIST || attempt >= 100)
+        throw IoError("AtomicFile::AtomicFile: cannot create a temporary file beside '" + target_ +
+                      "' (" + std::strerror(errno) + ")");
+    }
   }
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
