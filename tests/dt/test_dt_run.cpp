@@ -236,3 +236,75 @@ TEST_CASE("load_tokens: CSV, HDF5 and text files; bad ids and vocabularies are r
   CHECK(std::isfinite(r.final_loss));
   fs::remove_all(dir);
 }
+
+TEST_CASE("run_pretrain: text files as GPT-2 BPE ids with vocab.json + merges.txt", "[dt][run][text]") {
+  const fs::path dir = fresh_dir("bpe");
+  const std::string text_dir = std::string(SYNTHRL_TEST_DATA_DIR) + "/text/";
+  const auto read = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  PretrainRunConfig c;
+  c.data = text_dir + "sample.txt";
+  c.text = true;
+  c.bpe_vocab = text_dir + "vocab.json";
+  c.bpe_merges = text_dir + "merges.txt";
+  c.out = (dir / "bpe").string();
+  c.quiet = true;
+  c.batch = 2;
+  c.context = 16;
+  c.updates = 2;
+  c.holdout = 2;
+  c.log_every = 1;
+  c.lm.gpt.n_embd = 8;
+  c.lm.gpt.n_layer = 1;
+  c.lm.gpt.n_head = 1;
+  const PretrainRunResult r = run_pretrain(c);
+  CHECK(std::isfinite(r.final_loss));
+
+  Gpt2Bpe bpe = Gpt2Bpe::from_files(c.bpe_vocab, c.bpe_merges);
+  const std::vector<std::int32_t> ids = bpe.encode(read(c.data));
+  const detail::TokenFile f = detail::read_text_bpe(c.data, 16, bpe);
+  REQUIRE(f.tokens.rows() == static_cast<Index>(ids.size()) / 16);
+  CHECK(f.vocab == bpe.vocab_size());
+  CHECK(f.tokens(1, 3) == ids[19]);
+  CHECK(f.tokens(f.tokens.rows() - 1, 15) == ids[static_cast<std::size_t>(f.tokens.size()) - 1]);
+  {
+    CheckpointReader ck((dir / "bpe" / "checkpoint.h5").string());
+    const GptLmConfig lc = read_lm_config(ck);
+    CHECK(lc.vocab == bpe.vocab_size());
+    CHECK(lc.positions == 16);
+  }
+  const std::string cfg = read(dir / "bpe" / "config.json");
+  CHECK_THAT(cfg, Catch::Contains("\"tokenizer\": \"gpt2-bpe\""));
+  CHECK_THAT(cfg, Catch::Contains("\"bpe_merge_rules\": 282"));
+  CHECK_THAT(cfg, Catch::Contains("\"vocab\": " + std::to_string(bpe.vocab_size())));
+  CHECK_THAT(cfg, Catch::Contains("\"rows\": " + std::to_string(f.tokens.rows() - 2)));
+
+  // The same file as bytes: V = 256 and more rows.
+  PretrainRunConfig b = c;
+  b.bpe_vocab.clear();
+  b.bpe_merges.clear();
+  b.out = (dir / "bytes").string();
+  run_pretrain(b);
+  const std::string bcfg = read(dir / "bytes" / "config.json");
+  CHECK_THAT(bcfg, Catch::Contains("\"tokenizer\": \"bytes\""));
+  CHECK_THAT(bcfg, Catch::Contains("\"vocab\": 256"));
+  CHECK_THAT(bcfg, Catch::Contains("\"rows\": " + std::to_string(static_cast<Index>(read(c.data).size()) / 16 - 2)));
+
+  // Both files or neither, and only for text; malformed files name themselves.
+  PretrainRunConfig e = c;
+  e.out = (dir / "bad").string();
+  e.bpe_merges.clear();
+  CHECK_THROWS_AS(run_pretrain(e), InvalidArgument);
+  e = c;
+  e.out = (dir / "bad").string();
+  e.text = false;
+  CHECK_THROWS_AS(run_pretrain(e), InvalidArgument);
+  e = c;
+  e.out = (dir / "bad").string();
+  e.bpe_vocab = c.bpe_merges;
+  CHECK_THROWS_WITH(run_pretrain(e), Catch::Contains("merges.txt' line 1, column 1"));
+  CHECK_FALSE(fs::exists(dir / "bad" / "config.json"));
+  fs::remove_all(dir);
+}

@@ -83,6 +83,25 @@ TEST_CASE("Gpt2Bpe: ids match the oracle on the sample text", "[text]") {
   CHECK(bpe.encode(sample) == ids);  // warm cache, same ids
 }
 
+TEST_CASE("Gpt2Bpe: a text longer than a block gives the ids of its pieces", "[text]") {
+  Gpt2Bpe bpe = oracle_bpe();
+  const std::string sample = slurp(kDir + "sample.txt");
+  const std::vector<std::int32_t> one = ints(slurp(kDir + "sample_ids.txt"));
+  // The sample ends with "\n" and starts with a letter, so copies split into the same pieces.
+  std::string text;
+  std::vector<std::int32_t> expected;
+  while (text.size() <= 2 * Gpt2Bpe::kBlockBytes + 5000) {
+    text += sample;
+    expected.insert(expected.end(), one.begin(), one.end());
+  }
+  CHECK(bpe.encode(text) == expected);
+  // One piece longer than a block (a run of letters) stays one piece.
+  const std::string run(Gpt2Bpe::kBlockBytes + 3, 'q');
+  const std::vector<std::int32_t> ids = bpe.encode(" " + run + "!");
+  CHECK(bpe.decode(ids) == " " + run + "!");
+  CHECK(ids.back() == bpe.token_id("!"));
+}
+
 TEST_CASE("Gpt2Bpe: pieces and ids match the oracle on edge cases", "[text]") {
   Gpt2Bpe bpe = oracle_bpe();
   std::istringstream cases(slurp(kDir + "cases.txt"));

@@ -84,16 +84,32 @@ class Gpt2Bpe {
     return b;
   }
 
+  /// Bytes pre-tokenised at a time by `encode`: a long text is split into blocks, and only the
+  /// pieces ending at least 8 bytes before a block's end are kept (the pattern looks at most
+  /// one code point past a piece), so the ids equal those of the whole text at once.
+  static constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
+
   /// Token ids of `text` (any bytes).
   std::vector<std::int32_t> encode(std::string_view text) {
     std::vector<std::int32_t> out;
-    for (const std::string_view piece : gpt2_pretokenize(text)) {
-      auto it = cache_.find(std::string(piece));
-      if (it == cache_.end()) {
-        if (cache_.size() >= kCacheLimit) cache_.clear();
-        it = cache_.emplace(std::string(piece), encode_piece(piece)).first;
+    std::size_t start = 0, block = kBlockBytes;
+    while (start < text.size()) {
+      const bool last = text.size() - start <= block;
+      const std::string_view chunk = text.substr(start, last ? std::string_view::npos : block);
+      const std::vector<std::string_view> pieces = gpt2_pretokenize(chunk);
+      std::size_t used = 0;
+      for (const std::string_view piece : pieces) {
+        const std::size_t end = static_cast<std::size_t>(piece.data() - chunk.data()) + piece.size();
+        if (!last && end + 8 > chunk.size()) break;
+        append_piece(piece, out);
+        used = end;
       }
-      out.insert(out.end(), it->second.begin(), it->second.end());
+      if (used == 0 && !last) {
+        block *= 2;  // one piece longer than the block
+        continue;
+      }
+      start += used;
+      block = kBlockBytes;
     }
     return out;
   }
@@ -237,6 +253,15 @@ class Gpt2Bpe {
       ++rank;
     }
     merges_ = static_cast<std::size_t>(rank);
+  }
+
+  void append_piece(std::string_view piece, std::vector<std::int32_t>& out) {
+    auto it = cache_.find(std::string(piece));
+    if (it == cache_.end()) {
+      if (cache_.size() >= kCacheLimit) cache_.clear();
+      it = cache_.emplace(std::string(piece), encode_piece(piece)).first;
+    }
+    out.insert(out.end(), it->second.begin(), it->second.end());
   }
 
   std::vector<std::int32_t> encode_piece(std::string_view piece) const {

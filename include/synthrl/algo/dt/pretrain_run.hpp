@@ -9,14 +9,20 @@
 ///   summary.json    final_loss (loss of the last row), updates, seconds
 /// Resuming reloads the checkpoint, seeks the data to the same batch and continues; the result
 /// is bit-identical to an uninterrupted run. Needs `synthrl::hdf5`.
+/// Text data are bytes (V = 256), or with `bpe_vocab` + `bpe_merges` (Hugging Face GPT-2
+/// vocab.json / merges.txt) GPT-2 BPE ids of the whole file (text/bpe.hpp; V = the vocabulary's
+/// largest id + 1), cut into non-overlapping sequences (the tail is dropped).
 
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "synthrl/algo/dt/detail/token_file.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
@@ -27,6 +33,7 @@
 #include "synthrl/io/run_dir.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
+#include "synthrl/text/bpe.hpp"
 
 namespace synthrl {
 
@@ -38,6 +45,8 @@ struct PretrainRunConfig {
   // data: a token file, a text file (bytes), or a streamed Markov chain
   std::string data;                ///< .csv / .h5 token file (or text file with `text`)
   bool text = false;
+  std::string bpe_vocab;           ///< with `text`: GPT-2 vocab.json (both BPE files or neither)
+  std::string bpe_merges;          ///< with `text`: GPT-2 merges.txt
   bool csv_targets = false;        ///< CSV with input/target line pairs
   std::optional<MarkovChainConfig> stream;  ///< stream from this chain instead of a file
   Index holdout = 0;               ///< last rows of a file kept for val_loss
@@ -96,6 +105,24 @@ inline void write_lm_config(CheckpointWriter& w, const GptLmConfig& c) {
 }
 
 namespace detail {
+
+/// GPT-2 BPE ids of the text file `path` in non-overlapping sequences of `length` (tail dropped).
+inline TokenFile read_text_bpe(const std::string& path, Index length, Gpt2Bpe& bpe) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail<IoError>("load_tokens", "cannot open '" + path + "'");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  require(length >= 2, "load_tokens", "sequence length for text", length, ">= 2");
+  const std::vector<std::int32_t> ids = bpe.encode(text);
+  const Index N = static_cast<Index>(ids.size()) / length;
+  if (N < 1)
+    fail<DataError>("load_tokens", "BPE tokens of '" + path + "'", ids.size(),
+                    ">= one sequence of " + std::to_string(length));
+  TokenFile f;
+  f.tokens.resize(N, length);  // (N, L)
+  for (Index i = 0; i < N * length; ++i) f.tokens.data()[i] = ids[static_cast<std::size_t>(i)];
+  f.vocab = bpe.vocab_size();
+  return f;
+}
 
 template <class Source>
 PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, Source& train,
@@ -193,6 +220,13 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   require(cfg.schedule == "paper" || cfg.schedule == "linear", kWhere, "schedule", cfg.schedule,
           "paper or linear");
   cfg.opt.validate(kWhere);
+  const bool bpe = !cfg.bpe_vocab.empty() || !cfg.bpe_merges.empty();
+  if (bpe) {
+    require(!cfg.bpe_vocab.empty() && !cfg.bpe_merges.empty(), kWhere, "BPE files",
+            cfg.bpe_vocab.empty() ? "merges only" : "vocab only", "both vocab.json and merges.txt, or neither");
+    require(cfg.text && !cfg.stream, kWhere, "data for BPE", cfg.stream ? "a stream" : "a token file",
+            "a text file (text = true)");
+  }
   GptLmConfig lmc = cfg.lm;
   JsonObject j;
   j.set("algorithm", "gpt").set("version", kVersion).set("seed", cfg.opt.seed);
@@ -226,7 +260,11 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
     StreamBatches<MarkovChain<>> src(chain, cfg.batch, mc.length);
     return detail::pretrain_loop(cfg, lmc, src, nullptr, j);
   }
-  detail::TokenFile f = detail::load_tokens(cfg.data, cfg.csv_targets, cfg.text ? (cfg.context > 0 ? cfg.context : 1024) : 0);
+  const Index text_length = cfg.text ? (cfg.context > 0 ? cfg.context : 1024) : 0;
+  std::optional<Gpt2Bpe> tokenizer;
+  if (bpe) tokenizer.emplace(Gpt2Bpe::from_files(cfg.bpe_vocab, cfg.bpe_merges));
+  detail::TokenFile f = bpe ? detail::read_text_bpe(cfg.data, text_length, *tokenizer)
+                            : detail::load_tokens(cfg.data, cfg.csv_targets, text_length);
   const Index L = cfg.context > 0 ? cfg.context : f.tokens.cols();
   if (L != f.tokens.cols()) {
     f.tokens = detail::split_rows(f.tokens, L);
@@ -249,6 +287,11 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   TokenRows src(std::move(tr), std::move(ty), cfg.batch, cfg.opt.seed);
   j.set("data", cfg.data).set("text", cfg.text).set("rows", static_cast<std::int64_t>(ntrain))
       .set("holdout", static_cast<std::int64_t>(cfg.holdout)).set("targets", src.has_targets());
+  if (cfg.text) j.set("tokenizer", bpe ? "gpt2-bpe" : "bytes");
+  if (bpe)
+    j.set("bpe_vocab", cfg.bpe_vocab).set("bpe_merges", cfg.bpe_merges)
+        .set("bpe_tokens", static_cast<std::int64_t>(tokenizer->tokens()))
+        .set("bpe_merge_rules", static_cast<std::int64_t>(tokenizer->merges()));
   finish_json(lmc);
   return detail::pretrain_loop(cfg, lmc, src, val ? &*val : nullptr, j);
 }
