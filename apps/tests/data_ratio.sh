@@ -16,7 +16,10 @@ expect2() {  # expect2 <stderr-regex> args...: exit status 2 and a line matching
   grep -Eq -- "$re" <<<"$err" || fail "synthrl $*: stderr '$err' !~ /$re/"
 }
 
-cp "$example" "$tmp/data_ratio.json"
+# the example's grid with even shorter schedules (this test also runs under the sanitizers)
+sed -e 's/"updates": 200/"updates": 20/' -e 's/"eval-every": 100/"eval-every": 10/' \
+    -e 's/"eval-episodes": 2/"eval-episodes": 1/' -e 's/"updates": 50/"updates": 10/' "$example" > "$tmp/data_ratio.json"
+grep -q '"updates": 20,' "$tmp/data_ratio.json" && grep -q '"eval-every": 10,' "$tmp/data_ratio.json" || fail "example schedule changed"
 cd "$tmp"
 # 10 episodes of 200 steps
 "$bin" --quiet collect --env pendulum --kind medium --transitions 2000 --seed 0 --out pendulum_medium.h5 >/dev/null
