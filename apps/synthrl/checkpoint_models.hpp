@@ -163,7 +163,11 @@ inline AnyDt fresh_dt(const CkptInfo& dt, const std::string& lm_checkpoint, bool
   const EnvInfo env = env_info(config_value<std::string>(dt, "env"));
   const auto seed = config_value<std::uint64_t>(dt, "seed");
   Rng init_rng(seed, 13);
-  if (config_value<std::string>(dt, "variant") == "dt+pretrained") {
+  const bool pretrained = config_value<std::string>(dt, "variant") == "dt+pretrained";
+  if (transfer && !pretrained)
+    fail<InvalidArgument>("fresh_dt", "run '" + dt.path + "'", "a baseline DT",
+                          "a DT fine-tuned from a GPT checkpoint (train dt --init)");
+  if (pretrained) {
     const GptLmConfig lc = dt_lm_config(dt, lm_checkpoint);
     GptLm<float> lm(lc, init_rng);
     if (transfer) {

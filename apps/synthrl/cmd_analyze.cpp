@@ -326,6 +326,15 @@ std::string render(const Analysis& r, const std::string& format) {
          << (std::isnan(x.weight) ? "–" : num(x.weight)) << " | "
          << (std::isnan(x.feature) ? "–" : num(x.feature)) << " |\n";
     os << "| all | | " << r.shared_params << " | " << num(r.all) << " | |\n";
+    auto list = [&](const char* what, const std::vector<std::string>& names) {
+      if (names.empty()) return;
+      os << "\nOnly in " << what << " (not compared):";
+      for (const auto& n : names) os << " " << n;
+      os << "\n";
+    };
+    list("--before", r.only_before);
+    list("--after", r.only_after);
+    if (r.feature_rows > 0) os << "\nFeatures over " << r.feature_rows << " sampled rows/windows.\n";
   }
   return os.str();
 }

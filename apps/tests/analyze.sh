@@ -82,6 +82,16 @@ awk -F, 'NR > 1 { if ($4 != "1" || ($5 != "" && $5 != "1")) bad = 1 } END { exit
   fail "identical DT checkpoints: $(cat "$T/out")"
 grep -q '^embed_state,' "$T/out" || fail "DT self-comparison lacks embed_state"
 
+# A baseline DT: RI vs FT has every layer, its own head included; a GPT --before is refused.
+run 0 "$BIN" --quiet train dt --dataset "$T/pend.h5" --env pendulum --updates 20 --warmup 1 \
+  --eval-every 20 --eval-episodes 1 --batch 8 --context 5 --embed 32 --layers 1 --out "$T/dtb"
+run 0 "$BIN" analyze --before init --after "$T/dtb" --dataset "$T/pend.h5" --samples 40 --format csv
+for l in transformer.h.0 transformer.ln_f embed_timestep embed_state predict_action; do
+  grep -q "^$l," "$T/out" || fail "baseline DT: no row $l: $(cat "$T/out")"
+done
+in_range "$T/out" || fail "baseline DT cosine outside [-1, 1]"
+run 2 "$BIN" analyze --before "$T/gpt" --after "$T/dtb"
+
 # Bad input: usage errors exit 2, a file that is not a checkpoint exits 1.
 run 2 "$BIN" analyze --before "$T/nope" --after "$T/ft"
 run 2 "$BIN" analyze --before init --after "$T/ft" --format html
