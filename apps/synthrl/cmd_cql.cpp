@@ -1,6 +1,7 @@
 // `synthrl pretrain cql` and `synthrl train cql` (CLI.md): forward-dynamics pre-training of the
 // CQL critics on synthetic transitions, and SAC+CQL on an offline dataset with evaluation in
 // the environment. Thin layer over include/synthrl/algo/{cql,pretrain}/.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -102,7 +103,7 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   }
   cfg.critic_hidden = parse_hidden(cmd, o.hidden);
   cfg.seed = o.seed;
-  cfg.threads = o.threads;
+  cfg.threads = std::min(o.threads, 2);  // two lanes at most
   cfg.validate(cmd);
   synthrl::TransitionData td;
   if (ends_with(o.data, ".csv")) td = synthrl::read_transition_csv(o.data);
@@ -124,7 +125,7 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   pc.batch = o.batch;
   pc.updates = o.updates;
   pc.seed = o.seed;
-  pc.threads = o.threads;
+  pc.threads = std::min(o.threads, 2);
   synthrl::IndexedTransitions data{td.states, td.actions, td.next_states, &tables.states(),
                                    &tables.actions()};
   synthrl::ForwardDynamicsPretrainer<float> pre(agent.critic(0), agent.critic(1),
@@ -218,7 +219,7 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   cfg.eval_episodes = o.eval_episodes;
   cfg.seed = o.seed;
   cfg.safe_q = o.safe_q;
-  cfg.threads = o.threads;
+  cfg.threads = std::min(o.threads, 2);  // two lanes at most
   cfg.validate(cmd);
   if (o.init.empty() && o.keep_optimizer)
     bad(cmd, "--keep-optimizer", "set", "--init as well");
@@ -276,7 +277,7 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   pre->add_option("--log-every", po->log_every, "Updates per progress row")->capture_default_str()->check(CLI::PositiveNumber);
   pre->add_option("--hidden", po->hidden, "Critic hidden sizes")->capture_default_str();
   pre->add_option("--seed", po->seed, "Seed (critic init stream shared with `train cql`)")->capture_default_str();
-  pre->add_option("--threads", po->threads, "1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
+  pre->add_option("--threads", po->threads, "1, or 2+ for the two critics on two lanes")->capture_default_str()->check(CLI::PositiveNumber);
   pre->add_option("--out", po->out, "Run directory")->required();
   pre->add_flag("--resume", po->resume, "Continue from RUN_DIR/checkpoint.h5");
   pre->callback([po, &ctx] {
@@ -305,7 +306,7 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   tr->add_option("--seed", to->seed, "Seed (also picks the episodes of --fraction-mode random)")->capture_default_str();
   synthrl::app::add_fraction_options(tr, to->data_fraction, to->fraction_mode);
   tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at 100 x max reward (default on)");
-  tr->add_option("--threads", to->threads, "1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
+  tr->add_option("--threads", to->threads, "1, or 2+ for the two critics on two lanes")->capture_default_str()->check(CLI::PositiveNumber);
   tr->add_option("--out", to->out, "Run directory")->required();
   tr->add_flag("--resume", to->resume, "Continue from RUN_DIR/checkpoint.h5");
   tr->callback([to, &ctx] {

@@ -5,8 +5,6 @@
 #include <limits>
 #include <string>
 
-#include <Eigen/Core>
-
 #include "command.hpp"
 #include "fraction_arg.hpp"
 #include "parents.hpp"
@@ -20,9 +18,11 @@
 namespace {
 using namespace synthrl;
 
-void set_threads(int threads) {
+// --threads T: T >= 2 runs two lanes (a model replica on half of every batch, see
+// algo/dt/trainer.hpp); more threads than two are not used.
+int lanes_of(int threads) {
   require(threads >= 1, "synthrl", "--threads", threads, ">= 1");
-  Eigen::setNbThreads(threads);  // effective when built with OpenMP
+  return threads >= 2 ? 2 : 1;
 }
 
 #ifdef SYNTHRL_HAVE_HDF5
@@ -54,7 +54,11 @@ void setup(CLI::App& app, app::Context& ctx) {
   pre->add_option("--data", p.data, "Token file (.csv or .h5 from `generate tokens`), or text with --text");
   pre->add_option("--stream", pa->stream, "Stream tokens from a generator instead of a file")
       ->check(CLI::IsMember({"mc"}));
-  pre->add_flag("--text", p.text, "Read --data as text: bytes are tokens (V = 256)");
+  pre->add_flag("--text", p.text, "Read --data as text: bytes are tokens (V = 256), or GPT-2 BPE ids");
+  pre->add_option("--bpe-vocab", p.bpe_vocab, "With --text: GPT-2 vocab.json (tokens are BPE ids, V = its size)")
+      ->check(CLI::ExistingFile);
+  pre->add_option("--bpe-merges", p.bpe_merges, "With --text: GPT-2 merges.txt (give both files)")
+      ->check(CLI::ExistingFile);
   pre->add_flag("--targets", p.csv_targets, "CSV holds input/target line pairs (identity, mapping)");
   pre->add_option("--states", pa->states, "Stream: vocabulary V")->check(CLI::PositiveNumber);
   pre->add_option("--order", pa->order, "Stream: chain order n")->check(CLI::PositiveNumber);
@@ -89,7 +93,8 @@ void setup(CLI::App& app, app::Context& ctx) {
   pre->add_option("--checkpoint-every", p.checkpoint_every, "Updates per checkpoint")
       ->check(CLI::PositiveNumber);
   pre->add_option("--seed", p.opt.seed, "Seed (init, dropout, data order)");
-  pre->add_option("--threads", pa->threads, "Eigen threads (with OpenMP)")->check(CLI::PositiveNumber);
+  pre->add_option("--threads", pa->threads, "1, or 2+ for two lanes splitting every batch")
+      ->check(CLI::PositiveNumber);
   pre->add_option("--out", p.out, "Run directory")->required();
   pre->add_flag("--resume", p.resume, "Continue the run in --out from its checkpoint");
   pre->callback([pa, &ctx] {
@@ -111,7 +116,7 @@ void setup(CLI::App& app, app::Context& ctx) {
     cfg.lm.gpt.activation = pa->activation == "gelu" ? Activation::kGelu : Activation::kRelu;
     cfg.lm.gpt.attn_pdrop = cfg.lm.gpt.resid_pdrop = cfg.lm.embd_pdrop = pa->dropout;
     cfg.quiet = ctx.quiet;
-    set_threads(pa->threads);
+    cfg.opt.threads = lanes_of(pa->threads);
     const PretrainRunResult r = run_pretrain(cfg);
     ctx.emit({{"out", cfg.out},
               {"checkpoint", r.checkpoint.string()},
@@ -146,7 +151,8 @@ void setup(CLI::App& app, app::Context& ctx) {
   tr->add_option("--dropout", t.dropout, "Residual/MLP dropout")->check(CLI::Range(0.0, 0.999));
   tr->add_option("--seed", t.train.seed, "Seed (also picks the episodes of --fraction-mode random)");
   app::add_fraction_options(tr, t.data_fraction, ta->fraction_mode);
-  tr->add_option("--threads", ta->threads, "Eigen threads (with OpenMP)")->check(CLI::PositiveNumber);
+  tr->add_option("--threads", ta->threads, "1, or 2+ for two lanes splitting every batch")
+      ->check(CLI::PositiveNumber);
   tr->add_option("--out", t.out, "Run directory")->required();
   tr->add_flag("--resume", t.resume, "Continue the run in --out from its checkpoint");
   tr->callback([ta, &ctx] {
@@ -157,7 +163,7 @@ void setup(CLI::App& app, app::Context& ctx) {
     }
     cfg.fraction_mode = app::fraction_mode_of(ta->fraction_mode);
     cfg.quiet = ctx.quiet;
-    set_threads(ta->threads);
+    cfg.train.threads = lanes_of(ta->threads);
     const DtRunResult r = run_train_dt(cfg);
     ctx.emit({{"out", cfg.out},
               {"final", r.final_score},

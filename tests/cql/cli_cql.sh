@@ -45,7 +45,7 @@ cut -d, -f1,3- "$T/run2/progress.csv" > "$T/b.csv"
 cmp -s "$T/a.csv" "$T/b.csv" || fail "resumed progress differs: $(diff "$T/a.csv" "$T/b.csv")"
 
 # Bad input: exit 2 for usage and mismatched dims, 1 for a checkpoint of another architecture.
-expect_status 2 "$BIN" train cql --dataset "$T/pend.h5" --env pendulum --out "$T/x" --threads 3
+expect_status 2 "$BIN" train cql --dataset "$T/pend.h5" --env pendulum --out "$T/x" --threads 0
 expect_status 2 "$BIN" train cql --dataset "$T/pend.h5" --env pendulum
 expect_status 2 "$BIN" --quiet train cql --dataset "$T/mc.h5" --env pendulum --updates 1 --out "$T/x1"
 grep -q "dims" "$T/err" || fail "dims message: $(cat "$T/err")"

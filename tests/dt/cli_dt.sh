@@ -30,6 +30,13 @@ for f in config.json progress.csv checkpoint.h5 summary.json; do
 done
 expect 2 "already holds a run" -- "${args[@]}"
 "$bin" --quiet "${args[@]}" --resume > /dev/null || { echo "FAIL: resume"; fail=1; }
+# GPT-2 BPE text pre-training with two lanes; one BPE file alone is refused.
+text=$(dirname "$0")/../data/text
+bpe=(pretrain gpt --data "$text/sample.txt" --text --bpe-vocab "$text/vocab.json" --bpe-merges "$text/merges.txt"
+     --context 16 --batch 4 --embed 8 --layers 1 --updates 2 --log-every 1 --threads 2 --out "$dir/bpe")
+"$bin" --quiet "${bpe[@]}" > /dev/null || { echo "FAIL: BPE pre-training"; fail=1; }
+grep -q '"tokenizer": *"gpt2-bpe"' "$dir/bpe/config.json" || { echo "FAIL: config.json lacks the BPE tokenizer"; fail=1; }
+expect 2 "merges.txt" -- pretrain gpt --data "$text/sample.txt" --text --bpe-vocab "$text/vocab.json" --out "$dir/bpe1"
 # A token file is not a checkpoint: runtime failure, exit 1 (the dataset is checked first).
 expect 1 "" -- train dt --dataset "$dir/p/checkpoint.h5" --env pendulum --init "$dir/tok.csv" --out "$dir/z"
 exit $fail
