@@ -32,10 +32,14 @@ enum class CkptKind { kCql, kCqlPretrain, kGptPretrain, kDt };
 
 inline const char* kind_name(CkptKind k) {
   switch (k) {
-    case CkptKind::kCql: return "cql";
-    case CkptKind::kCqlPretrain: return "cql_pretrain";
-    case CkptKind::kGptPretrain: return "gpt_pretrain";
-    case CkptKind::kDt: return "dt";
+    case CkptKind::kCql:
+      return "cql";
+    case CkptKind::kCqlPretrain:
+      return "cql_pretrain";
+    case CkptKind::kGptPretrain:
+      return "gpt_pretrain";
+    case CkptKind::kDt:
+      return "dt";
   }
   return "?";
 }
@@ -82,10 +86,14 @@ inline CkptInfo inspect_checkpoint(const std::string& path) {
     }
   }
   const std::string kind = r.has_attr("kind") ? r.attr("kind") : "";
-  if (kind == "cql") info.kind = CkptKind::kCql;
-  else if (kind == "cql_pretrain") info.kind = CkptKind::kCqlPretrain;
-  else if (r.has_counter("lm.vocab")) info.kind = CkptKind::kGptPretrain;
-  else if (r.has("model") && info.config.value("algorithm", "") == "dt") info.kind = CkptKind::kDt;
+  if (kind == "cql")
+    info.kind = CkptKind::kCql;
+  else if (kind == "cql_pretrain")
+    info.kind = CkptKind::kCqlPretrain;
+  else if (r.has_counter("lm.vocab"))
+    info.kind = CkptKind::kGptPretrain;
+  else if (r.has("model") && info.config.value("algorithm", "") == "dt")
+    info.kind = CkptKind::kDt;
   else
     fail<DataError>("inspect_checkpoint", "checkpoint kind of '" + path + "'",
                     kind.empty() ? "unknown" : kind,
@@ -120,7 +128,8 @@ inline CqlConfig cql_config_of(const CkptInfo& c) {
   return cfg;
 }
 
-/// A CQL learner with the initial weights of a run with `cfg` (critics and actor from Rng(seed, 1)).
+/// A CQL learner with the initial weights of a run with `cfg` (critics and actor from Rng(seed,
+/// 1)).
 inline std::unique_ptr<CqlLearner<float>> fresh_cql(const CqlConfig& cfg) {
   Rng init(cfg.seed, 1);
   return std::make_unique<CqlLearner<float>>(cfg, init);
@@ -137,14 +146,16 @@ inline void load_cql_modules(const CkptInfo& info, CqlLearner<float>& L) {
     r.load_module("qf2", L.critic(1));
     L.hard_update_targets();
   } else {
-    fail<InvalidArgument>("load_cql_modules", "checkpoint kind", kind_name(info.kind), "cql or cql_pretrain");
+    fail<InvalidArgument>("load_cql_modules", "checkpoint kind", kind_name(info.kind),
+                          "cql or cql_pretrain");
   }
 }
 
 // ---- DT --------------------------------------------------------------------------------------
 
 /// A DT model of either variant.
-using AnyDt = std::variant<std::unique_ptr<BaselineDt<float>>, std::unique_ptr<PretrainedDt<float>>>;
+using AnyDt =
+    std::variant<std::unique_ptr<BaselineDt<float>>, std::unique_ptr<PretrainedDt<float>>>;
 
 /// The LM sizes a pre-trained DT run started from (its `init` checkpoint, or `lm_source`).
 inline GptLmConfig dt_lm_config(const CkptInfo& dt, const std::string& lm_source) {
@@ -184,7 +195,8 @@ inline AnyDt fresh_dt(const CkptInfo& dt, const std::string& lm_checkpoint, bool
   mc.state_dim = env.obs_dim;
   mc.act_dim = env.act_dim;
   const h5::File f = h5::File::open(dt.path);
-  mc.max_timestep = static_cast<Index>(f.root().group("model").dataset("embed_timestep.weight").shape().at(0));
+  mc.max_timestep =
+      static_cast<Index>(f.root().group("model").dataset("embed_timestep.weight").shape().at(0));
   mc.gpt.n_embd = config_value<Index>(dt, "embed");
   mc.gpt.n_layer = config_value<Index>(dt, "layers");
   mc.gpt.n_head = config_value<Index>(dt, "heads");

@@ -53,13 +53,15 @@ using app::CkptInfo;
 using app::CkptKind;
 
 // Every parameter of the named modules of a CQL learner, as "<module>.<param>".
-std::vector<ParamRef<float>> cql_params(CqlLearner<float>& L, const std::vector<std::string>& scope) {
+std::vector<ParamRef<float>> cql_params(CqlLearner<float>& L,
+                                        const std::vector<std::string>& scope) {
   std::vector<ParamRef<float>> out;
   L.visit_modules([&](std::string_view name, auto& m) {
     if (std::find(scope.begin(), scope.end(), std::string(name)) == scope.end()) return;
     const std::string pre = std::string(name) + ".";
     m.visit_params([&](std::string_view pname, auto& value, auto& grad) {
-      out.push_back({pre + std::string(pname), value.data(), grad.data(), value.rows(), value.cols()});
+      out.push_back(
+          {pre + std::string(pname), value.data(), grad.data(), value.rows(), value.cols()});
     });
   });
   return out;
@@ -67,8 +69,8 @@ std::vector<ParamRef<float>> cql_params(CqlLearner<float>& L, const std::vector<
 
 // Post-ReLU outputs of the hidden layers "<net>.fc<k>" of a CQL network, from its parameter
 // views: x (N, in) -> h[k] = relu(h[k-1] W_k^T + b_k) (N, H_k) (algo/cql/detail/relu_mlp.hpp).
-std::vector<Mat<float>> mlp_features(const std::vector<ParamRef<float>>& params, const std::string& net,
-                                     const Mat<float>& x) {
+std::vector<Mat<float>> mlp_features(const std::vector<ParamRef<float>>& params,
+                                     const std::string& net, const Mat<float>& x) {
   auto find = [&](const std::string& name) -> const ParamRef<float>* {
     for (const auto& p : params)
       if (p.name == name) return &p;
@@ -95,7 +97,8 @@ std::vector<Mat<float>> mlp_features(const std::vector<ParamRef<float>>& params,
 
 // Feature cosines of the CQL networks in `scope` on `samples` evenly spaced dataset rows.
 std::map<std::string, double> cql_features(CqlLearner<float>& before, CqlLearner<float>& after,
-                                           const CqlConfig& cfg, const std::vector<std::string>& scope,
+                                           const CqlConfig& cfg,
+                                           const std::vector<std::string>& scope,
                                            const std::string& dataset, const std::string& env_name,
                                            Index samples, Index& rows_used) {
   const Dataset ds = load_dataset(dataset);
@@ -151,8 +154,9 @@ std::vector<Mat<float>> dt_features(Model& m, const DtBatch<float>& b) {
 
 // Feature cosines of two DT models on `samples` windows starting at evenly spaced steps.
 template <class MA, class MB>
-std::map<std::string, double> dt_feature_cosines(MA& before, MB& after, const DtTrajectories<float>& data,
-                                                 Index context, Index samples) {
+std::map<std::string, double> dt_feature_cosines(MA& before, MB& after,
+                                                 const DtTrajectories<float>& data, Index context,
+                                                 Index samples) {
   const Index layers = after.config().gpt.n_layer;
   require(before.config().gpt.n_layer == layers, "analyze", "--before layers",
           before.config().gpt.n_layer, layers);
@@ -196,10 +200,14 @@ struct Analysis {
 void fill_weights(Analysis& out, const std::vector<ParamRef<float>>& pb,
                   const std::vector<ParamRef<float>>& pa, const std::string& group, bool dt) {
   WeightComparison w;
-  if (group == "tensor") w = weight_similarity(pb, pa, SimilarityGroup::kTensor);
-  else if (group == "layer" || (group == "auto" && !dt)) w = weight_similarity(pb, pa, SimilarityGroup::kLayer);
-  else w = weight_similarity(pb, pa, [](std::string_view n) { return dt_block(n); });
-  for (const auto& r : w.rows) out.rows.push_back({r.name, r.tensors, r.size, r.cosine, std::nan("")});
+  if (group == "tensor")
+    w = weight_similarity(pb, pa, SimilarityGroup::kTensor);
+  else if (group == "layer" || (group == "auto" && !dt))
+    w = weight_similarity(pb, pa, SimilarityGroup::kLayer);
+  else
+    w = weight_similarity(pb, pa, [](std::string_view n) { return dt_block(n); });
+  for (const auto& r : w.rows)
+    out.rows.push_back({r.name, r.tensors, r.size, r.cosine, std::nan("")});
   const WeightComparison all = weight_similarity(pb, pa, SimilarityGroup::kAll);
   out.all = all.rows.at(0).cosine;
   out.shared_params = all.rows.at(0).size;
@@ -209,9 +217,12 @@ void fill_weights(Analysis& out, const std::vector<ParamRef<float>>& pb,
 
 void add_features(Analysis& out, const std::map<std::string, double>& f) {
   for (const auto& [name, c] : f) {
-    auto it = std::find_if(out.rows.begin(), out.rows.end(), [&](const Row& r) { return r.name == name; });
-    if (it != out.rows.end()) it->feature = c;
-    else out.rows.push_back({name, 0, 0, std::nan(""), c});
+    auto it = std::find_if(out.rows.begin(), out.rows.end(),
+                           [&](const Row& r) { return r.name == name; });
+    if (it != out.rows.end())
+      it->feature = c;
+    else
+      out.rows.push_back({name, 0, 0, std::nan(""), c});
   }
 }
 
@@ -239,7 +250,8 @@ Analysis analyze(const AnalyzeArgs& a) {
     fill_weights(out, cql_params(*B, scope), cql_params(*A, scope), a.group, false);
     if (features) {
       const std::string env = a.env.empty() ? after.config.value("env", "") : a.env;
-      add_features(out, cql_features(*B, *A, cfg, scope, a.dataset, env, a.samples, out.feature_rows));
+      add_features(out,
+                   cql_features(*B, *A, cfg, scope, a.dataset, env, a.samples, out.feature_rows));
     }
     return out;
   }
@@ -268,7 +280,11 @@ Analysis analyze(const AnalyzeArgs& a) {
   if (features) {
     const DtTrajectories<float> data = app::dt_trajectories(after, a.dataset);
     const Index K = app::config_value<Index>(after, "context");
-    std::visit([&](auto& mb, auto& ma) { add_features(out, dt_feature_cosines(*mb, *ma, data, K, a.samples)); }, B, A);
+    std::visit(
+        [&](auto& mb, auto& ma) {
+          add_features(out, dt_feature_cosines(*mb, *ma, data, K, a.samples));
+        },
+        B, A);
     out.feature_rows = std::min(a.samples, data.size());
   }
   return out;
@@ -278,8 +294,10 @@ Analysis analyze(const AnalyzeArgs& a) {
 std::string num(double v, bool exact = false) {
   if (std::isnan(v)) return "";
   std::ostringstream os;
-  if (exact) os.precision(17);
-  else os << std::fixed << std::setprecision(6);
+  if (exact)
+    os.precision(17);
+  else
+    os << std::fixed << std::setprecision(6);
   os << v;
   return os.str();
 }
@@ -291,7 +309,8 @@ std::string render(const Analysis& r, const std::string& format) {
     for (const Row& x : r.rows)
       os << x.name << "," << x.tensors << "," << x.params << "," << num(x.weight, true) << ","
          << num(x.feature, true) << "\n";
-    os << "all," << "," << r.shared_params << "," << num(r.all, true) << ",\n";
+    os << "all,"
+       << "," << r.shared_params << "," << num(r.all, true) << ",\n";
   } else if (format == "latex") {
     os << "\\begin{tabular}{lrr}\n\\toprule\nLayer & Weight cos. & Feature cos. \\\\\n\\midrule\n";
     auto tex = [](std::string s) {
@@ -314,13 +333,16 @@ std::string render(const Analysis& r, const std::string& format) {
     j["rows"] = nlohmann::json::array();
     for (const Row& x : r.rows) {
       nlohmann::json e{{"layer", x.name}, {"tensors", x.tensors}, {"params", x.params}};
-      e["weight_cosine"] = std::isnan(x.weight) ? nlohmann::json(nullptr) : nlohmann::json(x.weight);
-      e["feature_cosine"] = std::isnan(x.feature) ? nlohmann::json(nullptr) : nlohmann::json(x.feature);
+      e["weight_cosine"] =
+          std::isnan(x.weight) ? nlohmann::json(nullptr) : nlohmann::json(x.weight);
+      e["feature_cosine"] =
+          std::isnan(x.feature) ? nlohmann::json(nullptr) : nlohmann::json(x.feature);
       j["rows"].push_back(e);
     }
     os << j.dump() << "\n";
   } else {
-    os << "| layer | tensors | params | weight cosine | feature cosine |\n|---|---:|---:|---:|---:|\n";
+    os << "| layer | tensors | params | weight cosine | feature cosine "
+          "|\n|---|---:|---:|---:|---:|\n";
     for (const Row& x : r.rows)
       os << "| " << x.name << " | " << x.tensors << " | " << x.params << " | "
          << (std::isnan(x.weight) ? "–" : num(x.weight)) << " | "
@@ -334,7 +356,8 @@ std::string render(const Analysis& r, const std::string& format) {
     };
     list("--before", r.only_before);
     list("--after", r.only_after);
-    if (r.feature_rows > 0) os << "\nFeatures over " << r.feature_rows << " sampled rows/windows.\n";
+    if (r.feature_rows > 0)
+      os << "\nFeatures over " << r.feature_rows << " sampled rows/windows.\n";
   }
   return os.str();
 }
@@ -365,7 +388,8 @@ void plot(const Analysis& r, const std::filesystem::path& out) {
      << "set yrange [" << (lowest < 0 ? "-1" : "0") << ":1.05]\n"
      << "set grid ytics\nset key outside top center horizontal\nset xtics rotate by -40 scale 0\n"
      << "set ylabel 'cosine similarity (before vs after)'\n"
-     << "plot '" << (dir / "analysis.dat").string() << "' using 2:xtic(1) title 'weights', '' using 3 title 'features'\n";
+     << "plot '" << (dir / "analysis.dat").string()
+     << "' using 2:xtic(1) title 'weights', '' using 3 title 'features'\n";
   app::run_gnuplot(gp.str(), dir / "analysis.gp", out, "analyze");
 }
 #endif
@@ -373,18 +397,22 @@ void plot(const Analysis& r, const std::filesystem::path& out) {
 void setup(CLI::App& parent, app::Context& ctx) {
   auto a = std::make_shared<AnalyzeArgs>();
   auto* cmd = parent.add_subcommand(
-      "analyze", "Cosine similarity of weights and features before vs after fine-tuning, per layer");
+      "analyze",
+      "Cosine similarity of weights and features before vs after fine-tuning, per layer");
   cmd->add_option("--before", a->before,
                   "RUN_DIR/checkpoint.h5 of a run or of its pre-training, or `init` (the --after "
                   "run's random initial weights)")
       ->required();
-  cmd->add_option("--after", a->after, "RUN_DIR/checkpoint.h5 of a train cql / train dt run")->required();
-  cmd->add_option("--dataset", a->dataset, "Offline dataset for feature similarities (D4RL/Minari)");
+  cmd->add_option("--after", a->after, "RUN_DIR/checkpoint.h5 of a train cql / train dt run")
+      ->required();
+  cmd->add_option("--dataset", a->dataset,
+                  "Offline dataset for feature similarities (D4RL/Minari)");
   cmd->add_option("--env", a->env, "Environment of the dataset (default: the --after run's)");
   cmd->add_option("--samples", a->samples, "Dataset rows (CQL) or windows (DT) for features")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--group", a->group, "Weight rows: auto (CQL layers, DT blocks), layer, tensor, block")
+  cmd->add_option("--group", a->group,
+                  "Weight rows: auto (CQL layers, DT blocks), layer, tensor, block")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "layer", "tensor", "block"}));
   cmd->add_option("--format", a->format, "markdown, csv, latex or json")

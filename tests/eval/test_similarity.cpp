@@ -53,11 +53,13 @@ struct ParamSet {
   std::vector<synthrl::ParamRef<float>> refs() {
     std::vector<synthrl::ParamRef<float>> out;
     for (std::size_t k = 0; k < names.size(); ++k)
-      out.push_back({names[k], values[k].data(), grads[k].data(), values[k].rows(), values[k].cols()});
+      out.push_back(
+          {names[k], values[k].data(), grads[k].data(), values[k].rows(), values[k].cols()});
     return out;
   }
 };
-ParamSet param_set(const std::vector<std::pair<std::string, Mat<double>>>& g, const std::string& prefix) {
+ParamSet param_set(const std::vector<std::pair<std::string, Mat<double>>>& g,
+                   const std::string& prefix) {
   ParamSet s;
   for (const auto& [n, m] : g)
     if (starts_with(n, prefix)) {
@@ -69,7 +71,8 @@ ParamSet param_set(const std::vector<std::pair<std::string, Mat<double>>>& g, co
 }
 }  // namespace
 
-TEST_CASE("cosine_similarity: matches numpy on random, parallel, orthogonal and zero vectors", "[eval]") {
+TEST_CASE("cosine_similarity: matches numpy on random, parallel, orthogonal and zero vectors",
+          "[eval]") {
   const auto g = read_golden();
   int cases = 0;
   for (int k = 0;; ++k) {
@@ -138,12 +141,14 @@ TEST_CASE("weight_similarity: a parameter set compared with itself gives exactly
     for (const auto& row : r.rows) CHECK(row.cosine == 1.0);
   }
   copy.values[2] *= -3.0f;  // anti-parallel: exactly -1 only up to rounding, but in range
-  const auto r = synthrl::weight_similarity(s.refs(), copy.refs(), synthrl::SimilarityGroup::kTensor);
+  const auto r =
+      synthrl::weight_similarity(s.refs(), copy.refs(), synthrl::SimilarityGroup::kTensor);
   CHECK(r.rows[2].cosine == Approx(-1.0).margin(1e-12));
   CHECK(r.rows[2].cosine >= -1.0);
 }
 
-TEST_CASE("mean_row_cosine: feature similarity over rows matches numpy, also in batches", "[eval]") {
+TEST_CASE("mean_row_cosine: feature similarity over rows matches numpy, also in batches",
+          "[eval]") {
   const auto g = read_golden();
   const Mat<double>& X = get(g, "rows.X");
   const Mat<double>& Y = get(g, "rows.Y");
@@ -155,13 +160,15 @@ TEST_CASE("mean_row_cosine: feature similarity over rows matches numpy, also in 
   CHECK(acc.rows() == X.rows());
   CHECK(acc.dim() == X.cols());
   CHECK(acc.mean() == Approx(want).margin(1e-13));
-  CHECK(synthrl::mean_row_cosine<double>(X, X) == Approx(1.0 - 1.0 / static_cast<double>(X.rows())).margin(1e-15));
+  CHECK(synthrl::mean_row_cosine<double>(X, X) ==
+        Approx(1.0 - 1.0 / static_cast<double>(X.rows())).margin(1e-15));
 }
 
 TEST_CASE("similarity: bad input throws with the contract's messages", "[eval]") {
   Mat<double> a = Mat<double>::Ones(2, 3), b = Mat<double>::Ones(3, 2);
   CHECK_THROWS_AS(synthrl::cosine_similarity(a, b), synthrl::InvalidArgument);
-  CHECK_THROWS_WITH(synthrl::mean_row_cosine<double>(a, b), Catch::Contains("mean_row_cosine: Y shape"));
+  CHECK_THROWS_WITH(synthrl::mean_row_cosine<double>(a, b),
+                    Catch::Contains("mean_row_cosine: Y shape"));
   CHECK_THROWS_AS(synthrl::mean_row_cosine<double>(Mat<double>(0, 3), Mat<double>(0, 3)),
                   synthrl::InvalidArgument);
   synthrl::FeatureSimilarity f;
@@ -172,11 +179,14 @@ TEST_CASE("similarity: bad input throws with the contract's messages", "[eval]")
   Mat<float> w1 = Mat<float>::Ones(2, 3), w2 = Mat<float>::Ones(3, 2), gz = Mat<float>::Zero(3, 2);
   std::vector<synthrl::ParamRef<float>> p{{"fc0.weight", w1.data(), w1.data(), 2, 3}};
   std::vector<synthrl::ParamRef<float>> q{{"fc0.weight", w2.data(), gz.data(), 3, 2}};
-  CHECK_THROWS_WITH(synthrl::weight_similarity(p, q),
-                    Catch::Contains("weight_similarity: shape of 'fc0.weight' (got (2, 3), expected (3, 2))"));
+  CHECK_THROWS_WITH(
+      synthrl::weight_similarity(p, q),
+      Catch::Contains("weight_similarity: shape of 'fc0.weight' (got (2, 3), expected (3, 2))"));
   std::vector<synthrl::ParamRef<float>> r{{"fc9.weight", w2.data(), gz.data(), 3, 2}};
   CHECK_THROWS_WITH(synthrl::weight_similarity(p, r), Catch::Contains("shared tensors"));
-  CHECK(synthrl::similarity_group_name("transformer.h.0.attn.c_attn.weight", synthrl::SimilarityGroup::kLayer) ==
+  CHECK(synthrl::similarity_group_name("transformer.h.0.attn.c_attn.weight",
+                                       synthrl::SimilarityGroup::kLayer) ==
         "transformer.h.0.attn.c_attn");
-  CHECK(synthrl::similarity_group_name("log_alpha", synthrl::SimilarityGroup::kLayer) == "log_alpha");
+  CHECK(synthrl::similarity_group_name("log_alpha", synthrl::SimilarityGroup::kLayer) ==
+        "log_alpha");
 }

@@ -127,16 +127,16 @@ enum class SimilarityGroup {
 
 /// One row of a weight comparison.
 struct WeightSimilarity {
-  std::string name;      ///< tensor, layer or "all"
-  double cosine = 0.0;   ///< cos(before, after) of the group
-  Index size = 0;        ///< scalars in the group
+  std::string name;     ///< tensor, layer or "all"
+  double cosine = 0.0;  ///< cos(before, after) of the group
+  Index size = 0;       ///< scalars in the group
   std::size_t tensors = 0;
 };
 
 /// Result of `weight_similarity`.
 struct WeightComparison {
-  std::vector<WeightSimilarity> rows;       ///< in the after-model's visiting order
-  std::vector<std::string> only_before;     ///< tensors without a partner, by side
+  std::vector<WeightSimilarity> rows;    ///< in the after-model's visiting order
+  std::vector<std::string> only_before;  ///< tensors without a partner, by side
   std::vector<std::string> only_after;
 };
 
@@ -152,9 +152,9 @@ inline std::string similarity_group_name(std::string_view tensor, SimilarityGrou
 /// per group `group_of(tensor name)` (groups in order of first appearance in `after`).
 /// Throws InvalidArgument when a shared name has two shapes or when nothing is shared.
 template <class T, class GroupOf>
-  requires std::is_invocable_r_v<std::string, GroupOf&, std::string_view>
-WeightComparison weight_similarity(const std::vector<ParamRef<T>>& before,
-                                   const std::vector<ParamRef<T>>& after, GroupOf&& group_of) {
+requires std::is_invocable_r_v<std::string, GroupOf&, std::string_view> WeightComparison
+weight_similarity(const std::vector<ParamRef<T>>& before, const std::vector<ParamRef<T>>& after,
+                  GroupOf&& group_of) {
   constexpr const char* kWhere = "weight_similarity";
   std::map<std::string, const ParamRef<T>*, std::less<>> by_name;
   for (const ParamRef<T>& p : before) {
