@@ -7,8 +7,9 @@
 //   config algorithm dt  train dt     module "model" (baseline or pre-trained DT)
 // A network is built from the run's own config (sizes, seed) with the constructors and init
 // streams the trainers use, so `init` variants reproduce a run's starting weights exactly:
-// CQL critics and actor from Rng(seed, 1); DT from Rng(seed, 13) (a pre-trained DT draws a GPT
-// LM of the pre-training sizes first, then the DT, then copies the LM in: algo/dt/transfer.hpp).
+// CQL critics and actor from Rng(seed, 1) (the stream `pretrain cql` starts from too); DT from
+// Rng(seed, 13) (a pre-trained DT draws a GPT LM of the pre-training sizes first, then the DT,
+// then copies the LM in: algo/dt/transfer.hpp); a GPT pre-training run from Rng(its seed, 11).
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -167,28 +168,40 @@ inline GptLmConfig dt_lm_config(const CkptInfo& dt, const std::string& lm_source
   return read_lm_config(CheckpointReader(src));
 }
 
-/// The initial model of a DT run (see the file comment). With `lm`, the pre-trained weights
-/// of that GPT checkpoint are transferred in (the run's own starting point); without, a
-/// pre-trained run's transformer keeps its fresh random init.
-inline AnyDt fresh_dt(const CkptInfo& dt, const std::string& lm_checkpoint, bool transfer) {
+/// Which weights `fresh_dt` puts into a pre-trained DT's transformer and timestep table.
+enum class DtStart {
+  kShape,       ///< anything (the caller loads a checkpoint over it)
+  kPretrained,  ///< the GPT checkpoint's weights: the run's own starting point (PT)
+  kRandomInit,  ///< the GPT pre-training run's initial weights, Rng(its seed, 11) (RI)
+};
+
+/// The initial model of a DT run (see the file comment); `lm_checkpoint` (default: the run's
+/// recorded init) is the GPT pre-training checkpoint for a pre-trained DT. A baseline DT is its
+/// own random init whatever `start` is, except that kPretrained is refused for it.
+inline AnyDt fresh_dt(const CkptInfo& dt, const std::string& lm_checkpoint, DtStart start) {
   const EnvInfo env = env_info(config_value<std::string>(dt, "env"));
   const auto seed = config_value<std::uint64_t>(dt, "seed");
   Rng init_rng(seed, 13);
   const bool pretrained = config_value<std::string>(dt, "variant") == "dt+pretrained";
-  if (transfer && !pretrained)
+  if (start == DtStart::kPretrained && !pretrained)
     fail<InvalidArgument>("fresh_dt", "run '" + dt.path + "'", "a baseline DT",
                           "a DT fine-tuned from a GPT checkpoint (train dt --init)");
   if (pretrained) {
-    const GptLmConfig lc = dt_lm_config(dt, lm_checkpoint);
-    GptLm<float> lm(lc, init_rng);
-    if (transfer) {
-      std::string src = lm_checkpoint.empty() ? dt.config.value("init", "") : lm_checkpoint;
-      CheckpointReader(src).load_module("model", lm);
-    }
+    const std::string src = lm_checkpoint.empty() ? dt.config.value("init", "") : lm_checkpoint;
+    const GptLmConfig lc = dt_lm_config(dt, src);
+    GptLm<float> lm(lc, init_rng);  // draws from the run's stream exactly as the run did
+    if (start == DtStart::kPretrained) CheckpointReader(src).load_module("model", lm);
     DtModelConfig mc = dt_config_from_lm(lc, env.obs_dim, env.act_dim);
     mc.gpt.resid_pdrop = dt.config.value("dropout", 0.2);
     auto m = std::make_unique<PretrainedDt<float>>(mc, init_rng);
-    transfer_lm_to_dt(lm, *m);
+    if (start == DtStart::kRandomInit) {
+      const CkptInfo pre = inspect_checkpoint(src);
+      Rng pre_rng(config_value<std::uint64_t>(pre, "seed"), 11);  // algo/dt/pretrain_run.hpp
+      GptLm<float> ri(lc, pre_rng);
+      transfer_lm_to_dt(ri, *m);
+    } else {
+      transfer_lm_to_dt(lm, *m);
+    }
     return m;
   }
   DtModelConfig mc;
@@ -206,7 +219,7 @@ inline AnyDt fresh_dt(const CkptInfo& dt, const std::string& lm_checkpoint, bool
 
 /// The trained model of a DT run checkpoint.
 inline AnyDt load_dt(const CkptInfo& dt) {
-  AnyDt m = fresh_dt(dt, "", false);
+  AnyDt m = fresh_dt(dt, "", DtStart::kShape);
   CheckpointReader r(dt.path);
   std::visit([&](auto& p) { r.load_module("model", *p); }, m);
   return m;

@@ -261,8 +261,9 @@ Analysis analyze(const AnalyzeArgs& a) {
   out.kind = "dt";
   app::AnyDt A = app::load_dt(after);
   app::AnyDt B = [&]() -> app::AnyDt {
-    if (init) return app::fresh_dt(after, "", false);
-    if (before.kind == CkptKind::kGptPretrain) return app::fresh_dt(after, before.path, true);
+    if (init) return app::fresh_dt(after, "", app::DtStart::kRandomInit);
+    if (before.kind == CkptKind::kGptPretrain)
+      return app::fresh_dt(after, before.path, app::DtStart::kPretrained);
     if (before.kind == CkptKind::kDt) return app::load_dt(before);
     fail<InvalidArgument>("analyze", "--before kind", app::kind_name(before.kind),
                           "dt, gpt_pretrain or init (the --after run is DT)");

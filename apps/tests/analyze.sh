@@ -66,7 +66,9 @@ grep -q 'qf1.last\\_fc\\_layer' "$T/out" || fail "latex: $(cat "$T/out")"
 
 # DT: GPT pre-training -> DT; the pre-training shares the blocks, ln_f and wpe only.
 run 0 "$BIN" --quiet generate tokens --scheme mc --states 20 --length 256 --sequences 32 --out "$T/tok.csv"
-run 0 "$BIN" --quiet pretrain gpt --data "$T/tok.csv" --updates 4 --batch 4 --layers 2 --embed 32 --out "$T/gpt"
+# (a learning rate of 1e-12 leaves the pre-trained weights at the pre-training's random init)
+run 0 "$BIN" --quiet pretrain gpt --data "$T/tok.csv" --updates 4 --batch 4 --layers 2 --embed 32 \
+  --lr 1e-12 --seed 7 --out "$T/gpt"
 run 0 "$BIN" --quiet train dt --dataset "$T/pend.h5" --env pendulum --init "$T/gpt/checkpoint.h5" \
   --updates 20 --warmup 1 --eval-every 20 --eval-episodes 1 --batch 8 --context 5 --out "$T/dt"
 run 0 "$BIN" analyze --before "$T/gpt" --after "$T/dt" --dataset "$T/pend.h5" --samples 40 --format csv
@@ -77,6 +79,15 @@ done
 grep -Eq '^embed_timestep,1,[0-9]+,-?[0-9.e-]+,$' "$T/dt.csv" || fail "DT: no wpe row"
 grep -q '^embed_state' "$T/dt.csv" && fail "DT: embed_state is not pre-trained"
 in_range "$T/dt.csv" || fail "DT cosine outside [-1, 1]"
+# RI vs FT of a pre-trained DT starts from the pre-training run's own initial weights, which
+# the nearly frozen pre-training kept: the shared rows agree with PT vs FT.
+run 0 "$BIN" analyze --before init --after "$T/dt" --format csv
+for l in transformer.h.0 transformer.h.1 transformer.ln_f embed_timestep; do
+  ri=$(grep "^$l," "$T/out" | cut -d, -f4); pt=$(grep "^$l," "$T/dt.csv" | cut -d, -f4)
+  awk -v a="$ri" -v b="$pt" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d < 1e-6) }' ||
+    fail "DT RI vs FT $l: $ri, PT vs FT: $pt"
+done
+grep -q '^embed_state,' "$T/out" || fail "DT RI lacks embed_state"
 run 0 "$BIN" analyze --before "$T/dt" --after "$T/dt" --dataset "$T/pend.h5" --samples 40 --format csv
 awk -F, 'NR > 1 { if ($4 != "1" || ($5 != "" && $5 != "1")) bad = 1 } END { exit bad }' "$T/out" ||
   fail "identical DT checkpoints: $(cat "$T/out")"
