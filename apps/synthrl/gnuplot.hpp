@@ -5,7 +5,7 @@
 #include <fstream>
 #include <string>
 
-#include "synthrl/core/error.hpp"
+#include "synthrl/core/check.hpp"
 
 namespace synthrl::app {
 

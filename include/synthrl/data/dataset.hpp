@@ -62,6 +62,10 @@ struct ObsStats {
 
 /// How `Dataset::fraction` picks episodes.
 enum class FractionMode { First, Random };
+/// "first" or "random" (as in config.json and checkpoints).
+inline std::string fraction_mode_name(FractionMode m) {
+  return m == FractionMode::Random ? "random" : "first";
+}
 
 class Dataset;
 

@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "synthrl/core/format.hpp"
 #include "synthrl/core/check.hpp"
 
 namespace synthrl {
@@ -33,16 +34,8 @@ struct RunRecord {
   double fraction = 1.0;  ///< fraction of the offline data fine-tuned on (RatioTable columns)
 };
 
-/// Shortest decimal text that reads back as `x` ("0.1", "0.25", "1"): fractions in run-directory
-/// names and table headers.
-inline std::string format_fraction(double x) {
-  char b[32];
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(b, sizeof b, "%.*g", digits, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
-}
+/// Fractions in run-directory names and table headers: the shortest exact decimal ("0.25").
+inline std::string format_fraction(double x) { return shortest_decimal(x); }
 
 /// A fraction as a percentage for table headers: 0.1 -> "10%", 0.125 -> "12.5%".
 inline std::string format_percent(double x) {

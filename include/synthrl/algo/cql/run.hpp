@@ -29,6 +29,7 @@
 
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/format.hpp"
 #include "synthrl/core/version.hpp"
 #include "synthrl/data/dataset.hpp"
 #include "synthrl/eval/scores.hpp"
@@ -67,29 +68,16 @@ void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const s
   w.commit();
 }
 
-/// The data-selection attributes of a CQL checkpoint: data_fraction (shortest round-trip text) and
-/// fraction_mode ("first" or "random").
-inline std::string cql_fraction_mode_name(FractionMode m) {
-  return m == FractionMode::Random ? "random" : "first";
-}
-inline std::string cql_fraction_text(double x) {  // shortest text that reads back as x
-  char b[32];
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(b, sizeof b, "%.*g", digits, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
-}
 
 /// Resuming must train on the same data: InvalidArgument when the checkpoint at `path` records a
 /// different fraction or mode (checkpoints without the attributes used all the data, "first").
 inline void check_cql_resume_fraction(const std::filesystem::path& path, double fraction, FractionMode mode) {
   CheckpointReader r(path.string());
-  const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : cql_fraction_text(1.0);
+  const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
   const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
-  if (f != cql_fraction_text(fraction) || m != cql_fraction_mode_name(mode))
+  if (f != shortest_decimal(fraction) || m != fraction_mode_name(mode))
     fail<InvalidArgument>("run_cql", "data fraction on resume",
-                          cql_fraction_text(fraction) + " " + cql_fraction_mode_name(mode),
+                          shortest_decimal(fraction) + " " + fraction_mode_name(mode),
                           f + " " + m + " (as recorded in " + path.string() + ")");
 }
 
@@ -137,15 +125,15 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
       .set("init_keep_optimizer", opt.init_keep_optimizer)
       .set("q_max", tr.q_max())
       .set("transitions", static_cast<std::int64_t>(data.size()))
-      .raw("data_fraction", cql_fraction_text(opt.data_fraction))
-      .set("fraction_mode", cql_fraction_mode_name(opt.fraction_mode));
+      .raw("data_fraction", shortest_decimal(opt.data_fraction))
+      .set("fraction_mode", fraction_mode_name(opt.fraction_mode));
   if (opt.episodes > 0) config.set("episodes", opt.episodes);
   config.set("version", kVersion);
   const std::string config_text = config.dump();
   const auto ckpt = run.checkpoint_path();
   const std::vector<std::pair<std::string, std::string>> data_attrs = {
-      {"data_fraction", cql_fraction_text(opt.data_fraction)},
-      {"fraction_mode", cql_fraction_mode_name(opt.fraction_mode)}};
+      {"data_fraction", shortest_decimal(opt.data_fraction)},
+      {"fraction_mode", fraction_mode_name(opt.fraction_mode)}};
   if (opt.resume && std::filesystem::exists(ckpt)) {
     check_cql_resume_fraction(ckpt, opt.data_fraction, opt.fraction_mode);
     load_cql_checkpoint(tr, ckpt);
@@ -195,7 +183,7 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
   }
   JsonObject extra;
   extra.set("algorithm", "cql").set("env", opt.env_name).set("seed", cfg.seed)
-      .raw("data_fraction", cql_fraction_text(opt.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
+      .raw("data_fraction", shortest_decimal(opt.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(tr.updates(), seconds(), extra);
   JsonObject out = extra;
   out.set("final", run.final_of("normalized_score"))

@@ -36,6 +36,7 @@
 #include <optional>
 #include <string>
 
+#include "synthrl/core/format.hpp"
 #include "synthrl/algo/dt/evaluate.hpp"
 #include "synthrl/algo/dt/model.hpp"
 #include "synthrl/algo/dt/pretrain_run.hpp"
@@ -87,9 +88,6 @@ struct DtRunConfig {
 };
 
 /// Name of a FractionMode in config.json and checkpoints: "first" or "random".
-inline std::string dt_fraction_mode_name(FractionMode m) {
-  return m == FractionMode::Random ? "random" : "first";
-}
 
 struct DtRunResult {
   double final_score = 0, best_score = 0, seconds = 0;
@@ -97,15 +95,6 @@ struct DtRunResult {
 };
 
 namespace detail {
-
-inline std::string fraction_text(double x) {  // shortest text that reads back as x
-  char b[32];
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(b, sizeof b, "%.*g", digits, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
-}
 
 template <class Model>
 DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data,
@@ -118,9 +107,9 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
     CheckpointReader r(run.checkpoint_path().string());
     // Resuming must train on the same data (checkpoints without the attributes used it all).
-    const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : fraction_text(1.0);
+    const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
     const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
-    const std::string want_f = fraction_text(cfg.data_fraction), want_m = dt_fraction_mode_name(cfg.fraction_mode);
+    const std::string want_f = shortest_decimal(cfg.data_fraction), want_m = fraction_mode_name(cfg.fraction_mode);
     if (f != want_f || m != want_m)
       fail<InvalidArgument>("run_train_dt", "data fraction on resume", want_f + " " + want_m,
                             f + " " + m + " (as recorded in " + run.checkpoint_path().string() + ")");
@@ -168,8 +157,8 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
       w.set_counter("update", done);
       w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
       w.set_attr("config", j.dump());
-      w.set_attr("data_fraction", fraction_text(cfg.data_fraction));
-      w.set_attr("fraction_mode", dt_fraction_mode_name(cfg.fraction_mode));
+      w.set_attr("data_fraction", shortest_decimal(cfg.data_fraction));
+      w.set_attr("fraction_mode", fraction_mode_name(cfg.fraction_mode));
       w.commit();
       last = "score " + std::to_string(score);
     }
@@ -183,7 +172,7 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   res.best_score = run.best_of("normalized_score");
   JsonObject extra;
   extra.set("algorithm", "dt").set("env", env_name).set("pretrained", !cfg.init.empty())
-      .raw("data_fraction", detail::fraction_text(cfg.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
+      .raw("data_fraction", shortest_decimal(cfg.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(cfg.updates, res.seconds, extra);
   return res;
 }
@@ -241,7 +230,7 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
       .set("clip_norm", tc.clip_norm).set("trajectories", static_cast<std::int64_t>(data.num_trajectories()))
       .set("transitions", static_cast<std::int64_t>(data.size()))
       .set("episodes", static_cast<std::int64_t>(ds.episodes().size()))
-      .raw("data_fraction", detail::fraction_text(cfg.data_fraction)).set("fraction_mode", dt_fraction_mode_name(cfg.fraction_mode));
+      .raw("data_fraction", shortest_decimal(cfg.data_fraction)).set("fraction_mode", fraction_mode_name(cfg.fraction_mode));
   Rng init_rng(tc.seed, 13);
   if (!cfg.init.empty()) {
     CheckpointReader r(cfg.init);
