@@ -152,6 +152,20 @@ inline void load_cql_modules(const CkptInfo& info, CqlLearner<float>& L) {
   }
 }
 
+/// For a run fine-tuned from `pretrain cql` (config "init" names an existing checkpoint): puts
+/// the critics the pre-training run started from (Rng(its seed, 1)) into `L`, so that `L` holds
+/// the random init of every trained network (the paper's RI). Other runs: `L` is left alone.
+inline void use_pretraining_init_critics(const CkptInfo& run, CqlLearner<float>& L) {
+  std::string src = run.config.value("init", "");
+  if (!src.empty() && std::filesystem::is_directory(src)) src += "/checkpoint.h5";
+  if (src.empty() || !is_checkpoint_file(src)) return;
+  const CkptInfo pre = inspect_checkpoint(src);
+  if (pre.kind != CkptKind::kCqlPretrain) return;
+  const auto P = fresh_cql(cql_config_of(pre));
+  for (int c = 0; c < 2; ++c) L.critic(c) = P->critic(c);
+  L.hard_update_targets();
+}
+
 // ---- DT --------------------------------------------------------------------------------------
 
 /// A DT model of either variant.

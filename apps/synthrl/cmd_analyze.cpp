@@ -246,6 +246,8 @@ Analysis analyze(const AnalyzeArgs& a) {
                               "cql, cql_pretrain or init (the --after run is CQL)");
       app::load_cql_modules(before, *B);
       if (before.kind == CkptKind::kCqlPretrain) scope = {"qf1", "qf2"};
+    } else {
+      app::use_pretraining_init_critics(after, *B);
     }
     fill_weights(out, cql_params(*B, scope), cql_params(*A, scope), a.group, false);
     if (features) {

@@ -21,7 +21,7 @@ run 0 "$BIN" --quiet collect --env pendulum --kind expert --transitions 1200 --o
 run 0 "$BIN" --quiet generate transitions --scheme mdp --states 10 --actions 10 --trajectories 4 \
   --length 100 --out "$T/mdp.csv"
 run 0 "$BIN" --quiet pretrain cql --data "$T/mdp.csv" --env pendulum --updates 30 --log-every 10 \
-  "${SMALL[@]}" --out "$T/pre"
+  "${SMALL[@]}" --seed 3 --out "$T/pre"
 run 0 "$BIN" --quiet train cql --dataset "$T/pend.h5" --env pendulum --init "$T/pre" --updates 40 \
   --eval-every 40 --eval-episodes 1 "${SMALL[@]}" --out "$T/ft"
 
@@ -44,8 +44,8 @@ in_range "$T/pt.csv" || fail "cosine outside [-1, 1]: $(cat "$T/pt.csv")"
 # fine-tuning moved the weights: not every cosine is 1
 awk -F, 'NR > 1 && $4 != "" && $4 != 1 { moved = 1 } END { exit !moved }' "$T/pt.csv" || fail "nothing moved"
 
-# RI vs FT: the run's own initial weights; the Q head is untouched by pre-training, so its cosine
-# equals the PT vs FT one exactly.
+# RI vs FT: the initial weights (critics: the pre-training run's, seed 3; actor: the run's own);
+# the Q head is untouched by pre-training, so its cosine equals the PT vs FT one exactly.
 run 0 "$BIN" analyze --before init --after "$T/ft" --dataset "$T/pend.h5" --format csv
 cp "$T/out" "$T/ri.csv"
 for l in policy.fc0 policy.fc1 policy.last_fc_layer; do grep -q "^$l," "$T/ri.csv" || fail "RI: no $l"; done
