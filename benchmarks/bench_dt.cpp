@@ -11,25 +11,19 @@
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
-// Measured (Xeon, 2 vCPUs with AVX-512, shared with other jobs: load average 7-15, so CPU time
-// per iteration is the meaningful number; float, Release):
-//   default ISA (SSE, no FMA):    BM_DtUpdate_Step/64/20/128/1   ~660-690 ms per update (1.5/s)
-//   -DCMAKE_CXX_FLAGS=-march=native (AVX-512):
-//                                 BM_DtUpdate_Step/64/20/128/1   ~245-270 ms per update (4.0/s),
-//                                 ~58 GFLOP/s = 27% of one core's FMA peak (210 GFLOP/s);
-//                                 2 threads were slower (0.8/s) with the second core busy;
-//                                 GEMM kernels ~50% of the profile, dropout masks ~7%, first
-//                                 touches of the setup's buffers ~13% (setup reruns per
-//                                 benchmark run; a trainer step itself allocates no Eigen memory)
-//                                 BM_GptPretrain_Step/8/1024/128/1   0.99 s CPU per update
-//                                 (69 GFLOP/s, 32% of peak)
-//                                 BM_GptPretrain_Step/64/1024/128/2  27.8 s CPU per update (the
-//                                 attention probabilities alone are 64 x 1024^2 floats per layer)
-//   The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore ~44 h of one core
-//   at the 8-sequence efficiency (~7.9 s/update) and ~150 h at the measured 64-sequence rate;
-//   the full 80k-update schedule 4x that. Demos use scaled-down runs (examples/dt_pendulum.cpp:
-//   400 updates of 8 x 256 tokens, C = 64, 2 layers).
-//   The target of >= 10 DT updates/s is not reached (PyTorch reference: 3.1/s).
+// Measured on an idle 2-core Xeon (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
+// native build (SYNTHRL_NATIVE):
+//   BM_DtUpdate_Step/64/20/128/1    223 ms per update (4.5/s), 66 GFLOP/s = 31% of one core
+//   BM_DtUpdate_Step/64/20/128/2    131 ms per update (7.6/s), 112 GFLOP/s: 1.70x from two lanes,
+//                                   2.5x PyTorch's 3.1/s; the >= 10/s target is not reached
+//   BM_GptPretrain_Step/8/1024/128/1   0.80 s per update (85 GFLOP/s, 39% of one core)
+//   BM_GptPretrain_Step/64/1024/128/2  3.26 s per update (168 GFLOP/s = 39% of the 2-core peak;
+//                                      target 50%)
+//   Profile of a DT step: GEMM kernels ~45%, Eigen packing ~13%, dropout masks ~8%, copies and
+//   LayerNorm the rest. The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore
+//   ~18 h of two cores here (80k updates: ~72 h); a Slurm array runs the cells side by side, each
+//   still ~18 h on two CPUs. Demos use scaled-down
+//   runs (examples/dt_pendulum.cpp: 400 updates of 8 x 256 tokens, C = 64, 2 layers).
 #include <benchmark/benchmark.h>
 
 #include "fma_peak.hpp"
