@@ -71,6 +71,36 @@ inline std::string fmt1(double v) {
   return b;
 }
 inline double round1(double v) { return std::round(v * 10) / 10; }
+
+// LaTeX body: one line per (name, cells) row, \hline before the last (Average) row, the
+// best cells of a row (`best(cells)`) in bold, empty cells "-".
+template <class Rows, class Best>
+std::string latex_rows(const Rows& all, Best best_of) {
+  std::string s;
+  for (std::size_t r = 0; r < all.size(); ++r) {
+    if (r + 1 == all.size()) s += "\\hline\n";
+    const auto& [name, cells] = all[r];
+    const auto best = best_of(cells);
+    s += name;
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const auto& c = cells[i];
+      if (!c.n) {
+        s += " & -";
+        continue;
+      }
+      s += " & " + (best[i] ? "\\textbf{" + fmt1(c.mean) + "}" : fmt1(c.mean)) + " $\\pm$ " + fmt1(c.std);
+    }
+    s += " \\\\\n";
+  }
+  return s;
+}
+// CSV fields "mean,std,seeds,best" of one cell.
+template <class Cell>
+std::string csv_cell(const Cell& c, bool best) {
+  char b[96];
+  std::snprintf(b, sizeof b, "%.6g,%.6g,%zu,%d", c.mean, c.std, c.n, best ? 1 : 0);
+  return b;
+}
 }  // namespace report_detail
 
 class ResultTable {
@@ -175,22 +205,7 @@ class ResultTable {
     std::string s = "\\begin{tabular}{l" + std::string(variants_.size(), 'c') + "}\n" + metric;
     for (const auto& v : variants_) s += " & " + v;
     s += " \\\\\n\\hline\n";
-    const auto all = rows();
-    for (std::size_t r = 0; r < all.size(); ++r) {
-      if (r + 1 == all.size()) s += "\\hline\n";
-      const auto& [name, cells] = all[r];
-      const auto best = best_mask(cells);
-      s += name;
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        const auto& c = cells[i];
-        if (!c.n) {
-          s += " & -";
-          continue;
-        }
-        s += " & " + (best[i] ? "\\textbf{" + fmt(c.mean) + "}" : fmt(c.mean)) + " $\\pm$ " + fmt(c.std);
-      }
-      s += " \\\\\n";
-    }
+    s += report_detail::latex_rows(rows(), [this](const auto& cells) { return best_mask(cells); });
     return s + "\\end{tabular}\n";
   }
   std::string render_csv() const {
@@ -199,9 +214,7 @@ class ResultTable {
       const auto best = best_mask(cells);
       for (std::size_t i = 0; i < cells.size(); ++i) {
         const auto& c = cells[i];
-        char b[96];
-        std::snprintf(b, sizeof b, "%.6g,%.6g,%zu,%d", c.mean, c.std, c.n, best[i] ? 1 : 0);
-        s += name + "," + variants_[i] + "," + b + "\n";
+        s += name + "," + variants_[i] + "," + report_detail::csv_cell(c, best[i]) + "\n";
       }
     }
     return s;
@@ -354,22 +367,7 @@ class RatioTable {
       s += " & " + p;
     }
     s += " \\\\\n\\hline\n";
-    const auto all = rows();
-    for (std::size_t r = 0; r < all.size(); ++r) {
-      if (r + 1 == all.size()) s += "\\hline\n";
-      const auto& [name, cells] = all[r];
-      const auto best = best_mask(cells);
-      s += name;
-      for (std::size_t i = 0; i < cells.size(); ++i) {
-        const auto& c = cells[i];
-        if (!c.n) {
-          s += " & -";
-          continue;
-        }
-        s += " & " + (best[i] ? "\\textbf{" + fmt1(c.mean) + "}" : fmt1(c.mean)) + " $\\pm$ " + fmt1(c.std);
-      }
-      s += " \\\\\n";
-    }
+    s += report_detail::latex_rows(rows(), [this](const auto& cells) { return best_mask(cells); });
     return s + "\\end{tabular}\n";
   }
   std::string render_csv() const {
@@ -378,9 +376,8 @@ class RatioTable {
       const auto best = best_mask(cells);
       for (std::size_t i = 0; i < cells.size(); ++i) {
         const auto& c = cells[i];
-        char b[96];
-        std::snprintf(b, sizeof b, "%.6g,%.6g,%zu,%d", c.mean, c.std, c.n, best[i] ? 1 : 0);
-        s += name + "," + columns_[i].variant + "," + format_fraction(columns_[i].fraction) + "," + b + "\n";
+        s += name + "," + columns_[i].variant + "," + format_fraction(columns_[i].fraction) + "," +
+             report_detail::csv_cell(c, best[i]) + "\n";
       }
     }
     return s;

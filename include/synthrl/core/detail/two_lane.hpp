@@ -81,18 +81,19 @@ class TwoLane {
     } catch (...) {
       mine = std::current_exception();
     }
-    await(done_, gen);
+    spin_then_wait(done_, [gen](std::uint32_t v) { return v == gen; });
     if (mine) std::rethrow_exception(mine);
     if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
  private:
-  // Waits until `a` holds `want`: spins briefly, then sleeps on the atomic.
-  static void await(const std::atomic<std::uint32_t>& a, std::uint32_t want) {
+  // Waits until `done(value of a)` holds: spins for up to 50 us, then sleeps on the atomic.
+  template <class Done>
+  static void spin_then_wait(const std::atomic<std::uint32_t>& a, Done done) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
     for (int i = 0;; ++i) {
       const std::uint32_t v = a.load(std::memory_order_acquire);
-      if (v == want) return;
+      if (done(v)) return;
       if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) {
         a.wait(v, std::memory_order_acquire);
         continue;
@@ -105,7 +106,7 @@ class TwoLane {
 
   void loop() {
     for (std::uint32_t seen = 0;;) {
-      await_change(posted_, seen);
+      spin_then_wait(posted_, [seen](std::uint32_t v) { return v != seen; });
       seen = posted_.load(std::memory_order_acquire);
       if (stop_.load(std::memory_order_relaxed)) return;
       try {
@@ -115,19 +116,6 @@ class TwoLane {
       }
       done_.store(seen, std::memory_order_release);
       done_.notify_one();
-    }
-  }
-  // Waits until `a` differs from `old` (spin, then sleep).
-  static void await_change(const std::atomic<std::uint32_t>& a, std::uint32_t old) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
-    for (int i = 0; a.load(std::memory_order_acquire) == old; ++i) {
-      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) {
-        a.wait(old, std::memory_order_acquire);
-        continue;
-      }
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
     }
   }
 
