@@ -3,12 +3,13 @@
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
 // Measured on an idle 2-core Xeon (AVX-512), native build, --benchmark_repetitions=3:
-//   BM_CqlUpdate_Step/1/256        26.1 ms (38.3 updates/s)
-//   BM_CqlUpdate_Step/2/256        18.5 ms (54.1 updates/s = 3.1x PyTorch; target >= 53)
-//   BM_ForwardDynamics_Step/1/256  2.24 ms (447/s)
-//   BM_ForwardDynamics_Step/2/256  1.66 ms (604/s: 100k pre-training updates in 166 s; target 120 s)
-// Two lanes give 1.4x: each critic lane streams ~3 MB of activations per layer (2816 rows x 256)
-// through a 2 MB L2, so the lanes share memory bandwidth.
+//   BM_CqlUpdate_Step/1/256        25.8-26.1 ms (38-39 updates/s)
+//   BM_CqlUpdate_Step/2/256        15.5-18.5 ms (54-64 updates/s = 3.1-3.7x PyTorch; target >= 53)
+//   BM_ForwardDynamics_Step/1/256  2.23 ms (448/s)
+//   BM_ForwardDynamics_Step/2/256  1.52-1.66 ms (604-662/s: 100k pre-training updates in 151-166 s;
+//                                  target 120 s)
+// Two lanes give 1.4-1.7x: each critic lane streams ~3 MB of activations per layer (2816 rows x
+// 256) through a 2 MB L2, so the lanes share memory bandwidth. Ranges: two idle runs.
 #include <benchmark/benchmark.h>
 
 #include <vector>

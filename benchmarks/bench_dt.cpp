@@ -13,9 +13,10 @@
 //
 // Measured on an idle 2-core Xeon (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
 // native build (SYNTHRL_NATIVE):
-//   BM_DtUpdate_Step/64/20/128/1    223 ms per update (4.5/s), 66 GFLOP/s = 31% of one core
-//   BM_DtUpdate_Step/64/20/128/2    131 ms per update (7.6/s), 112 GFLOP/s: 1.70x from two lanes,
-//                                   2.5x PyTorch's 3.1/s; the >= 10/s target is not reached
+//   BM_DtUpdate_Step/64/20/128/1    223-228 ms per update (4.4-4.5/s), 65 GFLOP/s = 31% of one core
+//   BM_DtUpdate_Step/64/20/128/2    123-131 ms per update (7.6-8.1/s), 112-119 GFLOP/s: 1.7-1.85x
+//                                   from two lanes, 2.5-2.6x PyTorch's 3.1/s; the >= 10/s target
+//                                   is not reached (ranges: two idle runs)
 //   BM_GptPretrain_Step/8/1024/128/1   0.80 s per update (85 GFLOP/s, 39% of one core)
 //   BM_GptPretrain_Step/64/1024/128/2  3.26 s per update (168 GFLOP/s = 39% of the 2-core peak;
 //                                      target 50%)
