@@ -72,6 +72,24 @@ inline std::string fmt1(double v) {
 }
 inline double round1(double v) { return std::round(v * 10) / 10; }
 
+// Average row: means and stds averaged over `datasets` (cell_of(d)); empty if one is missing.
+template <class CellOf>
+Cell average_over(const std::vector<std::string>& datasets, CellOf cell_of) {
+  Cell c;
+  double sm = 0, ss = 0;
+  for (const auto& d : datasets) {
+    const Cell x = cell_of(d);
+    if (x.n == 0) return Cell{};
+    sm += x.mean;
+    ss += x.std;
+    c.n += x.n;
+  }
+  const double k = static_cast<double>(datasets.size());
+  c.mean = sm / k;
+  c.std = ss / k;
+  return c;
+}
+
 // LaTeX body: one line per (name, cells) row, \hline before the last (Average) row, the
 // best cells of a row (`best(cells)`) in bold, empty cells "-".
 template <class Rows, class Best>
@@ -131,19 +149,7 @@ class ResultTable {
   }
   /// Average row: mean over datasets of the per-dataset means (NaN if a dataset is missing).
   Cell average(const std::string& variant) const {
-    Cell c;
-    double sm = 0, ss = 0;
-    for (const auto& d : datasets_) {
-      const Cell x = cell(d, variant);
-      if (x.n == 0) return Cell{};
-      sm += x.mean;
-      ss += x.std;
-      c.n += x.n;
-    }
-    const double k = static_cast<double>(datasets_.size());
-    c.mean = sm / k;
-    c.std = ss / k;
-    return c;
+    return report_detail::average_over(datasets_, [&](const std::string& d) { return cell(d, variant); });
   }
 
   /// Format: "markdown", "csv" or "latex". Best mean of each row is bold (markdown/LaTeX) or
@@ -276,19 +282,8 @@ class RatioTable {
   }
   /// Average row entry (NaN when a dataset lacks this variant and fraction).
   Cell average(const std::string& variant, double fraction) const {
-    Cell c;
-    double sm = 0, ss = 0;
-    for (const auto& d : datasets_) {
-      const Cell x = cell(d, variant, fraction);
-      if (x.n == 0) return Cell{};
-      sm += x.mean;
-      ss += x.std;
-      c.n += x.n;
-    }
-    const double k = static_cast<double>(datasets_.size());
-    c.mean = sm / k;
-    c.std = ss / k;
-    return c;
+    return report_detail::average_over(datasets_,
+                                       [&](const std::string& d) { return cell(d, variant, fraction); });
   }
 
   /// Format: "markdown" (headers "<variant> <percent>"), "latex" (a \multicolumn row of variants
