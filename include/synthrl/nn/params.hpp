@@ -60,6 +60,18 @@ Index count_params(Module& module) {
   return n;
 }
 
+/// Replicas (data-parallel lanes): `dst` and `src` list the parameters of two models of one
+/// architecture in the same order. dst values <- src values.
+template <class T>
+void copy_param_values(const std::vector<ParamRef<T>>& src, const std::vector<ParamRef<T>>& dst) {
+  for (std::size_t i = 0; i < src.size(); ++i) dst[i].flat_value() = src[i].flat_value();
+}
+/// dst gradients += src gradients (same layout as copy_param_values).
+template <class T>
+void add_param_grads(const std::vector<ParamRef<T>>& src, const std::vector<ParamRef<T>>& dst) {
+  for (std::size_t i = 0; i < src.size(); ++i) dst[i].flat_grad() += src[i].flat_grad();
+}
+
 /// Sets every gradient of `module` to zero.
 template <class Module>
 void zero_grads(Module& module) {

@@ -238,8 +238,7 @@ class NextTokenTrainer {
   T split_loss(const TokenMat& tokens, const TokenMat* targets) {
     const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index B = tokens.rows(), B0 = B / 2, B1 = B - B0;
-    for (std::size_t i = 0; i < params_.size(); ++i)
-      replica_params_[i].flat_value() = params_[i].flat_value();
+    copy_param_values(params_, replica_params_);
     half_tokens_[0] = tokens.topRows(B0);
     half_tokens_[1] = tokens.bottomRows(B1);
     if (targets) {
@@ -259,8 +258,7 @@ class NextTokenTrainer {
           replica_->zero_grad();
           part[1] = replica_->loss(half_tokens_[1], targets ? &half_targets_[1] : nullptr, true, B);
         });
-    for (std::size_t i = 0; i < params_.size(); ++i)
-      params_[i].flat_grad() += replica_params_[i].flat_grad();
+    add_param_grads(replica_params_, params_);
     return part[0] + part[1];
   }
 
