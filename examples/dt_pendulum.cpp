@@ -18,6 +18,7 @@
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
+#include "synthrl/data/scripted_dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
@@ -28,43 +29,6 @@
 using namespace synthrl;
 
 namespace {
-
-struct Collected {
-  Mat<float> obs, act;
-  std::vector<float> rew;
-  std::vector<std::uint8_t> term, tout;
-};
-
-// Episodes of the scripted expert with action noise cycling through `noises`.
-Collected collect(Index episodes, std::uint64_t seed) {
-  AnyEnv env = make_env("pendulum");
-  const double noises[] = {0.1, 0.5, 1.0, 2.0};
-  const Index H = env.max_steps(), N = episodes * H;
-  Collected c;
-  c.obs.resize(N, env.obs_dim());
-  c.act.resize(N, env.act_dim());
-  Index i = 0;
-  for (Index e = 0; e < episodes; ++e) {
-    AnyPolicy pi = make_scripted_policy("pendulum", noises[e % 4], seed + static_cast<std::uint64_t>(e));
-    Vec<double> obs = env.reset(episode_seed(seed, static_cast<std::uint64_t>(e)));
-    for (;;) {
-      Vec<double> a = pi(obs);
-      for (Index j = 0; j < a.size(); ++j) a(j) = std::clamp(a(j), -2.0, 2.0);
-      StepResult r = env.step(as_span(a));
-      c.obs.row(i) = obs.transpose().cast<float>();
-      c.act.row(i) = a.transpose().cast<float>();
-      c.rew.push_back(static_cast<float>(r.reward));
-      c.term.push_back(r.terminated ? 1 : 0);
-      c.tout.push_back(r.truncated && !r.terminated ? 1 : 0);
-      ++i;
-      if (r.done()) break;
-      obs = r.obs;
-    }
-  }
-  c.obs.conservativeResize(i, Eigen::NoChange);
-  c.act.conservativeResize(i, Eigen::NoChange);
-  return c;
-}
 
 template <class Model>
 double fine_tune(Model& model, const DtTrajectories<float>& data, DtTrainConfig tc, std::int64_t updates,
@@ -100,24 +64,22 @@ int main(int argc, char** argv) {
   const Index eval_episodes = smoke ? 1 : 10;
 
   // 1. Offline data (actions learned in [-1, 1]: Pendulum's torque bound is 2).
-  Collected c = collect(episodes, 1);
+  // Scripted expert episodes with action noise cycling through 0.1, 0.5, 1 and 2.
+  const double noises[] = {0.1, 0.5, 1.0, 2.0};
+  const Dataset offline = scripted_expert_dataset("pendulum", episodes, 1, noises);
   if (!dataset_out.empty()) {
 #ifdef SYNTHRL_HAVE_HDF5
-    DatasetArrays a;
-    a.observations = c.obs;
-    a.actions = c.act;
-    a.rewards = Eigen::Map<const Vec<float>>(c.rew.data(), static_cast<Index>(c.rew.size()));
-    a.terminals = c.term;
-    a.timeouts = c.tout;
-    write_d4rl(dataset_out, Dataset(std::move(a)));
-    std::printf("wrote %s (%lld transitions)\n", dataset_out.c_str(), static_cast<long long>(c.obs.rows()));
+    write_d4rl(dataset_out, offline);
+    std::printf("wrote %s (%lld transitions)\n", dataset_out.c_str(), static_cast<long long>(offline.size()));
 #else
     std::fprintf(stderr, "--write-dataset needs HDF5\n");
     return 1;
 #endif
   }
-  Mat<float> act = (c.act / 2.0f).cwiseMax(-1.0f).cwiseMin(1.0f);
-  DtTrajectories<float> data(c.obs, act, c.rew, c.term, c.tout, 100.0);
+  Mat<float> act = (offline.actions() / 2.0f).cwiseMax(-1.0f).cwiseMin(1.0f);
+  const Vec<float>& rew = offline.rewards();
+  DtTrajectories<float> data(offline.observations(), act, std::span<const float>(rew.data(), rew.size()),
+                             offline.terminals(), offline.timeouts(), 100.0);
   double mean_ret = 0;
   for (Index e = 0; e < data.num_trajectories(); ++e) mean_ret += data.trajectory_return(e);
   std::printf("dataset: %lld trajectories, mean return %.1f\n", static_cast<long long>(data.num_trajectories()),

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "synthrl/data/dataset.hpp"
@@ -17,10 +18,12 @@
 
 namespace synthrl {
 
-/// `episodes` whole episodes of the scripted expert of `env` ("pendulum" or "mountaincar").
+/// `episodes` whole episodes of the scripted expert of `env` ("pendulum" or "mountaincar");
+/// episode e uses the noise σ = noises[e % noises.size()].
 inline Dataset scripted_expert_dataset(std::string_view env_name, Index episodes,
-                                       std::uint64_t seed, double noise) {
+                                       std::uint64_t seed, std::span<const double> noises) {
   require(episodes >= 1, "scripted_expert_dataset", "episodes", episodes, ">= 1");
+  require(!noises.empty(), "scripted_expert_dataset", "noise levels", noises.size(), ">= 1");
   AnyEnv env = make_env(env_name);
   const Vec<double> low = env.action_low(), high = env.action_high();
   const Index H = env.max_steps(), N = episodes * H;
@@ -30,6 +33,7 @@ inline Dataset scripted_expert_dataset(std::string_view env_name, Index episodes
   a.rewards.resize(N);                      // (N)
   Index i = 0;
   for (Index e = 0; e < episodes; ++e) {
+    const double noise = noises[static_cast<std::size_t>(e) % noises.size()];
     AnyPolicy pi = make_scripted_policy(env_name, noise, seed + static_cast<std::uint64_t>(e));
     Vec<double> obs = env.reset(episode_seed(seed, static_cast<std::uint64_t>(e)));
     for (;;) {
@@ -50,6 +54,12 @@ inline Dataset scripted_expert_dataset(std::string_view env_name, Index episodes
   a.actions.conservativeResize(i, Eigen::NoChange);
   a.rewards.conservativeResize(i);
   return Dataset(std::move(a));
+}
+
+/// The same with one noise level σ for every episode.
+inline Dataset scripted_expert_dataset(std::string_view env_name, Index episodes,
+                                       std::uint64_t seed, double noise) {
+  return scripted_expert_dataset(env_name, episodes, seed, std::span<const double>(&noise, 1));
 }
 
 }  // namespace synthrl
