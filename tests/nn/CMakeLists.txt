@@ -1,4 +1,5 @@
-synthrl_add_test(test_nn SOURCES test_layers.cpp test_modules.cpp test_gpt.cpp test_golden.cpp test_instantiate.cpp LABELS nn)
+synthrl_add_test(test_nn SOURCES test_layers.cpp test_modules.cpp test_gpt.cpp test_golden.cpp test_instantiate.cpp
+                 test_gemm.cpp LABELS nn)
 # Own executable: it replaces the global operator new and compiles Eigen with
 # EIGEN_RUNTIME_NO_MALLOC, which must not leak into other translation units.
 synthrl_add_test(test_nn_alloc SOURCES test_no_alloc.cpp LABELS nn)

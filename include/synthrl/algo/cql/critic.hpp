@@ -17,6 +17,7 @@
 #include "synthrl/algo/cql/detail/relu_mlp.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/nn/detail/gemm.hpp"
 #include "synthrl/nn/init.hpp"
 #include "synthrl/nn/linear.hpp"
 
@@ -62,7 +63,7 @@ class CqlCritic {
   const Mat<T>& forward_next_obs(const Eigen::Ref<const Mat<T>>& x) {
     const Mat<T>& h = net_.forward_features(x);
     pred_.resize(h.rows(), obs_dim_);
-    pred_.noalias() = h * next_obs_.weight().transpose();
+    detail::gemm(ws_, pred_, h, next_obs_.weight().transpose(), T(1), false);
     pred_.rowwise() += next_obs_.bias();
     return pred_;
   }
@@ -71,9 +72,10 @@ class CqlCritic {
     require_forwarded("CqlCritic::backward_next_obs", pred_);
     check_same_shape("CqlCritic::backward_next_obs", "dpred", dpred, pred_);
     const Mat<T>& h = net_.features();
-    next_obs_.weight_grad().noalias() += dpred.transpose() * h;
+    detail::gemm(ws_, next_obs_.weight_grad(), dpred.transpose(), h, T(1), true);
     for (Index r = 0; r < dpred.rows(); ++r) next_obs_.bias_grad() += dpred.row(r);
-    dh_.noalias() = dpred * next_obs_.weight();
+    dh_.resize(dpred.rows(), next_obs_.in_features());
+    detail::gemm(ws_, dh_, dpred, next_obs_.weight(), T(1), false);
     net_.backward_features(dh_, h.rows(), h.rows(), 0);
   }
 
@@ -99,6 +101,7 @@ class CqlCritic {
   Linear<T> next_obs_;
   Mat<T> pred_, dh_;        // (N, S), (N, H)
   mutable Mat<T> work_[2];  // predict() scratch (N, H)
+  detail::GemmWorkspace<T> ws_;
 };
 
 }  // namespace synthrl

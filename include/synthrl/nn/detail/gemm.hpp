@@ -2,6 +2,9 @@
 /// @file nn/detail/gemm.hpp
 /// Matrix products that never allocate once warm:  dst = alpha * op(A) op(B)  or  dst += ...
 ///
+/// float products on AVX-512 CPUs run synthrl's own kernel (sgemm_avx512.hpp: about 1.3x
+/// Eigen's speed at the layer shapes used here); other scalars and CPUs, and calls with several
+/// OpenMP threads, run Eigen's kernel as follows.
 /// Eigen's `dst.noalias() = A * B` builds its GEMM packing buffers on every call: on the stack
 /// when they fit EIGEN_STACK_ALLOCATION_LIMIT (128 KB), on the heap otherwise, which happens for
 /// every layer wider than ~128 at batch 256. `GemmWorkspace` owns those buffers (they only
@@ -16,8 +19,12 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <concepts>
+#include <type_traits>
 
+#include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/parallel.hpp"
+#include "synthrl/nn/detail/sgemm_avx512.hpp"
 
 namespace synthrl::detail {
 
@@ -65,9 +72,22 @@ class GemmWorkspace : public Eigen::internal::level3_blocking<T, T> {
     allocateB();
   }
   /// Bytes currently held.
-  Index capacity_bytes() const { return (a_.size() + b_.size()) * Index(sizeof(T)); }
+  Index capacity_bytes() const {
+    Index bytes = (a_.size() + b_.size()) * Index(sizeof(T));
+#if defined(__AVX512F__)
+    bytes += (own_.a.size() + own_.b.size() + own_.edge.size()) * Index(sizeof(float));
+#endif
+    return bytes;
+  }
+#if defined(__AVX512F__)
+  /// Buffers of the AVX-512 float kernel.
+  sgemm::Buffers& own() { return own_; }
+#endif
 
  private:
+#if defined(__AVX512F__)
+  sgemm::Buffers own_;
+#endif
   Index size_a_ = 0, size_b_ = 0;
   Vec<T> a_, b_;  // aligned packing buffers (grow only)
 };
@@ -90,15 +110,39 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
   using RhsRef = typename in::add_const_on_value_type<typename RhsTraits::DirectLinearAccessType>::type;
   using LhsX = typename in::remove_all<typename LhsTraits::DirectLinearAccessType>::type;
   using RhsX = typename in::remove_all<typename RhsTraits::DirectLinearAccessType>::type;
-  eigen_assert(dst.rows() == a_lhs.rows() && dst.cols() == a_rhs.cols() &&
-               a_lhs.cols() == a_rhs.rows());
-  if (!accumulate) dst.setZero();
-  if (dst.rows() == 0 || dst.cols() == 0 || a_lhs.cols() == 0) return;
+  if (dst.rows() != a_lhs.rows() || dst.cols() != a_rhs.cols() || a_lhs.cols() != a_rhs.rows())
+    fail<LogicError>("detail::gemm", "shapes dst, lhs, rhs",
+                     shape_str(dst.rows(), dst.cols()) + ", " + shape_str(a_lhs.rows(), a_lhs.cols()) +
+                         ", " + shape_str(a_rhs.rows(), a_rhs.cols()),
+                     "dst (m, n) = lhs (m, k) rhs (k, n)");
+  if (dst.rows() == 0 || dst.cols() == 0 || a_lhs.cols() == 0) {
+    if (!accumulate) dst.setZero();
+    return;
+  }
   if (a_rhs.rows() + dst.rows() + dst.cols() < EIGEN_GEMM_TO_COEFFBASED_THRESHOLD ||
       dst.rows() == 1 || dst.cols() == 1) {
+    if (!accumulate) dst.setZero();
     dst.noalias() += alpha * a_lhs.lazyProduct(a_rhs);  // tiny or matrix-vector: no packing
     return;
   }
+#if defined(__AVX512F__)
+  if constexpr (std::is_same_v<T, float>) {
+    if (loop_threads() == 1) {
+      const auto view = [](const auto& x) {
+        using X = std::remove_cvref_t<decltype(x)>;
+        eigen_assert(x.innerStride() == 1);
+        if constexpr (bool(X::Flags & Eigen::RowMajorBit))
+          return sgemm::View{x.data(), x.outerStride(), 1};
+        else
+          return sgemm::View{x.data(), 1, x.outerStride()};
+      };
+      sgemm::gemm(ws.own(), dst.data(), dst.outerStride(), dst.rows(), dst.cols(), a_lhs.cols(),
+                  view(a_lhs), view(a_rhs), alpha, accumulate);
+      return;
+    }
+  }
+#endif
+  if (!accumulate) dst.setZero();
   LhsRef lhs = LhsTraits::extract(a_lhs);
   RhsRef rhs = RhsTraits::extract(a_rhs);
   using Kernel = in::general_matrix_matrix_product<

@@ -21,6 +21,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/gemm.hpp"
 #include "synthrl/nn/linear.hpp"
 #include "synthrl/nn/params.hpp"
 
@@ -60,7 +61,7 @@ class ReluMlp {
     for (std::size_t k = 0; k < h_.size(); ++k) {
       Linear<T>& L = layers_[k];
       h_[k].resize(h->rows(), L.out_features());
-      h_[k].noalias() = *h * L.weight().transpose();
+      gemm(ws_, h_[k], *h, L.weight().transpose(), T(1), false);
       h_[k].array() = (h_[k].array().rowwise() + L.bias().array()).cwiseMax(T(0));  // one pass
       h = &h_[k];
     }
@@ -86,8 +87,8 @@ class ReluMlp {
       const Linear<T>& L = layers_[k];
       Mat<T>& out = work[k % 2];
       out.resize(x.rows(), L.out_features());
-      if (h == nullptr) out.noalias() = x * L.weight().transpose();
-      else out.noalias() = *h * L.weight().transpose();
+      if (h == nullptr) gemm(ws_, out, x, L.weight().transpose(), T(1), false);
+      else gemm(ws_, out, *h, L.weight().transpose(), T(1), false);
       out.array() = (out.array().rowwise() + L.bias().array()).cwiseMax(T(0));
       h = &out;
     }
@@ -168,17 +169,19 @@ class ReluMlp {
     for (std::size_t kk = h_.size(); kk-- > 0;) {
       Mat<T>& dz = dz_[kk];
       const Mat<T>& hk1 = h_[kk];  // output of layer kk
-      if (kk + 1 < h_.size()) dz.noalias() = dz_[kk + 1] * layers_[kk + 1].weight();
+      if (kk + 1 < h_.size()) {
+        dz.resize(N, hk1.cols());
+        gemm(ws_, dz, dz_[kk + 1], layers_[kk + 1].weight(), T(1), false);
+      }
       dz = (hk1.array() > T(0)).select(dz.array(), T(0));  // ReLU'(z) = [h > 0]
       const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
       Linear<T>& L = layers_[kk];
-      L.weight_grad().noalias() += dz.topRows(g).transpose() * hin.topRows(g);
+      gemm(ws_, L.weight_grad(), dz.topRows(g).transpose(), hin.topRows(g), T(1), true);
       add_row_sums(dz, g, L.bias_grad());
     }
     const Index nr = N - dx_row0, nc = in_features() - dx_col0;
     dx_.resize(nr, nc);
-    if (nr > 0)
-      dx_.noalias() = dz_[0].bottomRows(nr) * layers_[0].weight().rightCols(nc);
+    if (nr > 0) gemm(ws_, dx_, dz_[0].bottomRows(nr), layers_[0].weight().rightCols(nc), T(1), false);
   }
 
   std::vector<Linear<T>> layers_;
@@ -187,6 +190,7 @@ class ReluMlp {
   std::vector<Mat<T>> dz_;   // dz_[k]: (N, H_k) gradient before ReLU
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
+  mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
 };
 
 }  // namespace synthrl::detail

@@ -1,0 +1,208 @@
+#pragma once
+/// @file nn/detail/sgemm_avx512.hpp
+/// Single-precision GEMM for AVX-512 CPUs:  C (M, N) = alpha A B  or  C += alpha A B,
+/// C row-major; A (M, K) and B (K, N) any unit-stride layout (row- or column-major views).
+///
+/// Blocking (BLIS style) around a 12 x 32 register tile held in 24 zmm accumulators:
+///   for each K block of kKc (pc):  for each N block of kNc (jc):
+///     pack B[pc, jc] into 32-column panels (k-major, zero-padded on the right)
+///     for each M block of kMc rows (ic):  for each B panel (32 KB, stays in L1):
+///       for each 12-row tile:  tile = sum_k A[tile rows, k] B[k, panel]   (A read in place, L2)
+/// Each C element adds its products in increasing k inside a K block and adds the blocks in
+/// order, so results do not depend on M or N, nor on how callers split rows between threads.
+/// A row-major A is read where it lies (12 row pointers, prefetched a few lines ahead; a tile at
+/// the bottom edge is copied into a zero-padded panel); a column-major A is packed per M block
+/// into 12-row panels (k-major), as B is.
+
+#if defined(__AVX512F__)
+
+#include <immintrin.h>
+
+#include <algorithm>
+
+#include "synthrl/core/types.hpp"
+
+namespace synthrl::detail::sgemm {
+
+inline constexpr Index kMr = 12, kNr = 32, kKc = 256, kNc = 512, kMc = 480;
+
+/// Element (i, j) of a matrix at p[i * rs + j * cs]; rs == 1 or cs == 1.
+struct View {
+  const float* p;
+  Index rs, cs;
+};
+
+/// Grow-only packing buffers.
+struct Buffers {
+  Vec<float> b;     // (kc, nc) as 32-column panels
+  Vec<float> a;     // (mc, kc) of a column-major A as 12-row panels
+  Vec<float> edge;  // (kKc, kMr) bottom-edge tile of a row-major A
+  void reserve(Index kc, Index nc, Index mc) {
+    const Index nb = kc * ((nc + kNr - 1) / kNr) * kNr, na = kc * ((mc + kMr - 1) / kMr) * kMr;
+    if (b.size() < nb) b.resize(nb);
+    if (a.size() < na) a.resize(na);
+    if (edge.size() < kKc * kMr) edge.resize(kKc * kMr);
+  }
+};
+
+/// First w lanes of a 16-lane mask (w clamped to [0, 16]).
+inline __mmask16 lanes(Index w) {
+  return w >= 16 ? __mmask16(0xFFFF) : (w <= 0 ? __mmask16(0) : __mmask16((1u << w) - 1u));
+}
+
+/// B rows [k0, k0 + kc), columns [j0, j0 + nc) -> panels: panel q, row k at dst + (q kc + k) 32.
+inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float* dst) {
+  for (Index q = 0; q * kNr < nc; ++q) {
+    const Index jj = j0 + q * kNr, w = std::min(kNr, nc - q * kNr);
+    float* d = dst + q * kc * kNr;
+    if (B.cs == 1) {  // rows of B contiguous
+      const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
+      for (Index k = 0; k < kc; ++k) {
+        const float* s = B.p + (k0 + k) * B.rs + jj;
+        _mm512_store_ps(d + k * kNr, _mm512_maskz_loadu_ps(m0, s));
+        _mm512_store_ps(d + k * kNr + 16, _mm512_maskz_loadu_ps(m1, s + 16));
+      }
+    } else if (B.cs > (Index(1) << 24)) {  // columns contiguous, too far apart for a gather
+      if (w < kNr) std::fill(d, d + kc * kNr, 0.0f);
+      for (Index j = 0; j < w; ++j) {
+        const float* s = B.p + (jj + j) * B.cs + k0;
+        for (Index k = 0; k < kc; ++k) d[k * kNr + j] = s[k];
+      }
+    } else {  // columns of B contiguous: gather 16 columns per k
+      const __m512i idx = _mm512_mullo_epi32(
+          _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+          _mm512_set1_epi32(static_cast<int>(B.cs)));
+      const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
+      const float* s0 = B.p + jj * B.cs + k0;
+      const float* s1 = s0 + 16 * B.cs;
+      const __m512 zero = _mm512_setzero_ps();
+      for (Index k = 0; k < kc; ++k) {
+        _mm512_store_ps(d + k * kNr, _mm512_mask_i32gather_ps(zero, m0, idx, s0 + k, 4));
+        _mm512_store_ps(d + k * kNr + 16,
+                        m1 ? _mm512_mask_i32gather_ps(zero, m1, idx, s1 + k, 4) : zero);
+      }
+    }
+  }
+}
+
+/// Column-major A rows [i0, i0 + mc), K [k0, k0 + kc) -> 12-row panels: panel t, k at
+/// dst + (t kc + k) 12 (rows past mc are zero).
+inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float* dst) {
+  for (Index t = 0; t * kMr < mc; ++t) {
+    const Index h = std::min(kMr, mc - t * kMr);
+    float* d = dst + t * kc * kMr;
+    const __mmask16 m = lanes(h);
+    for (Index k = 0; k < kc; ++k) {
+      const float* s = A.p + (k0 + k) * A.cs + i0 + t * kMr;
+      _mm512_mask_storeu_ps(d + k * kMr, __mmask16(0x0FFF), _mm512_maskz_loadu_ps(m, s));
+    }
+  }
+}
+
+/// One tile: rows [0, mr) of C (ldc) get alpha * sum_k A(r, k) Bp(k, :) (masked to m0|m1
+/// columns), added to C when `add`. Row-major A: A(r, k) at a[r lda + k]; column-major A:
+/// A(r, k) at a[k lda + r]; all 12 rows must be readable.
+template <bool kRowMajorA>
+inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c, Index ldc,
+                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add) {
+  __m512 acc[kMr][2];
+#pragma GCC unroll 12
+  for (int r = 0; r < kMr; ++r) acc[r][0] = acc[r][1] = _mm512_setzero_ps();
+  if constexpr (kRowMajorA) {
+    // Row 3t + u at base[t] + u lda (u = 0, 1, 2): four pointers and two offsets.
+    const Index l1 = lda, l2 = 2 * lda;
+    const float* base[4];
+#pragma GCC unroll 4
+    for (int t = 0; t < 4; ++t) base[t] = a + 3 * t * lda;
+    for (Index k = 0; k < kc; ++k) {
+      if ((k & 15) == 0) {  // next lines of the 12 rows, 32 floats ahead
+#pragma GCC unroll 12
+        for (int r = 0; r < kMr; ++r)
+          _mm_prefetch(reinterpret_cast<const char*>(
+                           base[r / 3] + k + 32 + (r % 3 == 0 ? 0 : (r % 3 == 1 ? l1 : l2))),
+                       _MM_HINT_T0);
+      }
+      const __m512 b0 = _mm512_load_ps(bp + k * kNr), b1 = _mm512_load_ps(bp + k * kNr + 16);
+#pragma GCC unroll 12
+      for (int r = 0; r < kMr; ++r) {
+        const Index o = r % 3 == 0 ? 0 : (r % 3 == 1 ? l1 : l2);
+        const __m512 av = _mm512_set1_ps(base[r / 3][k + o]);
+        acc[r][0] = _mm512_fmadd_ps(av, b0, acc[r][0]);
+        acc[r][1] = _mm512_fmadd_ps(av, b1, acc[r][1]);
+      }
+    }
+  } else {
+    for (Index k = 0; k < kc; ++k) {
+      const __m512 b0 = _mm512_load_ps(bp + k * kNr), b1 = _mm512_load_ps(bp + k * kNr + 16);
+      const float* ak = a + k * lda;
+#pragma GCC unroll 12
+      for (int r = 0; r < kMr; ++r) {
+        const __m512 av = _mm512_set1_ps(ak[r]);
+        acc[r][0] = _mm512_fmadd_ps(av, b0, acc[r][0]);
+        acc[r][1] = _mm512_fmadd_ps(av, b1, acc[r][1]);
+      }
+    }
+  }
+  const __m512 va = _mm512_set1_ps(alpha);
+#pragma GCC unroll 12
+  for (int r = 0; r < kMr; ++r) {
+    if (r >= mr) break;
+    float* cr = c + r * ldc;
+    __m512 v0 = acc[r][0], v1 = acc[r][1];
+    if (alpha != 1.0f) {
+      v0 = _mm512_mul_ps(va, v0);
+      v1 = _mm512_mul_ps(va, v1);
+    }
+    if (add) {
+      v0 = _mm512_add_ps(_mm512_maskz_loadu_ps(m0, cr), v0);
+      v1 = _mm512_add_ps(_mm512_maskz_loadu_ps(m1, cr + 16), v1);
+    }
+    _mm512_mask_storeu_ps(cr, m0, v0);
+    _mm512_mask_storeu_ps(cr + 16, m1, v1);
+  }
+}
+
+/// C (M, N; row stride ldc) = alpha A B (+ C when accumulate). K >= 1.
+inline void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
+                 const View& B, float alpha, bool accumulate) {
+  const bool row_a = A.cs == 1;
+  const Index lda = row_a ? A.rs : A.cs;
+  for (Index pc = 0; pc < K; pc += kKc) {
+    const Index kc = std::min(kKc, K - pc);
+    const bool add = accumulate || pc > 0;
+    for (Index jc = 0; jc < N; jc += kNc) {
+      const Index nc = std::min(kNc, N - jc);
+      buf.reserve(kc, nc, std::min(kMc, M));
+      pack_b(B, pc, kc, jc, nc, buf.b.data());
+      for (Index ic = 0; ic < M; ic += kMc) {
+        const Index mc = std::min(kMc, M - ic);
+        if (!row_a) pack_a(A, ic, mc, pc, kc, buf.a.data());
+        for (Index q = 0; q * kNr < nc; ++q) {
+          const Index w = std::min(kNr, nc - q * kNr);
+          const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
+          const float* bp = buf.b.data() + q * kc * kNr;
+          for (Index i = ic; i < ic + mc; i += kMr) {
+            const Index mr = std::min(kMr, ic + mc - i);
+            float* c = C + i * ldc + jc + q * kNr;
+            if (!row_a) {  // packed panel
+              tile<false>(kc, buf.a.data() + (i - ic) * kc, kMr, bp, c, ldc, mr, m0, m1, alpha,
+                          add);
+            } else if (mr == kMr) {
+              tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add);
+            } else {  // bottom edge: zero-padded copy of the tile's rows
+              float* ap = buf.edge.data();
+              for (Index k = 0; k < kc; ++k)
+                for (Index r = 0; r < kMr; ++r)
+                  ap[k * kMr + r] = r < mr ? A.p[(i + r) * lda + pc + k] : 0.0f;
+              tile<false>(kc, ap, kMr, bp, c, ldc, mr, m0, m1, alpha, add);
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace synthrl::detail::sgemm
+
+#endif  // __AVX512F__
