@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <vector>
 
 #include "synthrl/core/rng.hpp"
 
@@ -23,6 +24,18 @@ TEST_CASE("Rng: discard(n) equals n draws", "[core][rng]") {
   CHECK(a.bits() == b.bits());
   b.discard(0);
   CHECK(a.bits() == b.bits());
+}
+
+TEST_CASE("Rng: fill_bits(n) gives the next n draws and leaves the stream after them", "[core][rng]") {
+  for (std::size_t n : {0u, 1u, 3u, 4u, 5u, 8u, 17u, 1000u}) {
+    Rng a(8, 2), b(8, 2);
+    std::vector<std::uint64_t> bulk(n + 1, 0);
+    a.fill_bits(bulk.data(), n);
+    CAPTURE(n);
+    for (std::size_t i = 0; i < n; ++i) CHECK(bulk[i] == b.bits());
+    CHECK(bulk[n] == 0);  // nothing written past n
+    CHECK(a.bits() == b.bits());
+  }
 }
 
 TEST_CASE("Rng: save/restore continues the stream exactly", "[core][rng]") {

@@ -6,6 +6,7 @@
 /// numpy advances the state first, then outputs from the new state. Different `inc` values
 /// give independent streams; `advance(n)` jumps n steps in O(log n) (seekable streams).
 
+#include <cstddef>
 #include <cstdint>
 
 namespace synthrl {
@@ -49,11 +50,29 @@ class Pcg64 {
   /// Next 64 random bits.
   std::uint64_t next64() {
     step();
-    const std::uint64_t hi = static_cast<std::uint64_t>(state_ >> 64);
-    const std::uint64_t lo = static_cast<std::uint64_t>(state_);
-    const unsigned rot = static_cast<unsigned>(hi >> 58);
-    const std::uint64_t x = hi ^ lo;
-    return (x >> rot) | (x << ((64u - rot) & 63u));
+    return output(state_);
+  }
+
+  /// out[0..n) = the next n next64() values. Four interleaved states (each stepping by four)
+  /// break the multiply chain, so bulk draws run several times faster than n calls.
+  void fill64(std::uint64_t* out, std::size_t n) {
+    constexpr uint128 m2 = kMult * kMult, m4 = m2 * m2;
+    const uint128 c4 = inc_ * (((m2 + kMult) + 1) * kMult + 1);  // inc (m^3 + m^2 + m + 1)
+    uint128 s0 = state_ * kMult + inc_;
+    uint128 s1 = s0 * kMult + inc_, s2 = s1 * kMult + inc_, s3 = s2 * kMult + inc_;
+    std::size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      out[i] = output(s0);
+      out[i + 1] = output(s1);
+      out[i + 2] = output(s2);
+      out[i + 3] = output(s3);
+      state_ = s3;
+      s0 = s0 * m4 + c4;
+      s1 = s1 * m4 + c4;
+      s2 = s2 * m4 + c4;
+      s3 = s3 * m4 + c4;
+    }
+    for (; i < n; ++i) out[i] = next64();
   }
 
   /// numpy's `next_uint32`: one 64-bit draw feeds two 32-bit outputs (low half first).
@@ -99,6 +118,15 @@ class Pcg64 {
   bool operator==(const Pcg64& o) const { return state_ == o.state_ && inc_ == o.inc_; }
 
  private:
+  // XSL-RR output of a (just advanced) state.
+  static std::uint64_t output(uint128 st) {
+    const std::uint64_t hi = static_cast<std::uint64_t>(st >> 64);
+    const std::uint64_t lo = static_cast<std::uint64_t>(st);
+    const unsigned rot = static_cast<unsigned>(hi >> 58);
+    const std::uint64_t x = hi ^ lo;
+    return (x >> rot) | (x << ((64u - rot) & 63u));
+  }
+
   void step() { state_ = state_ * kMult + inc_; }
 
   uint128 state_ = 0;

@@ -23,6 +23,8 @@ class Rng {
 
   /// 64 random bits.
   std::uint64_t bits() { return gen_.next64(); }
+  /// out[0..n) = the next n bits() values (bulk, faster than n calls).
+  void fill_bits(std::uint64_t* out, std::size_t n) { gen_.fill64(out, n); }
   /// Uniform in [0, 1) with 53 random bits.
   double uniform() { return gen_.next_double(); }
   /// Uniform in [lo, hi).

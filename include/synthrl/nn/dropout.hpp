@@ -16,6 +16,7 @@
 /// the after * (size / own) draws after it, so each element gets the draw it gets without lanes
 /// and every lane's Rng ends where the single-lane Rng ends.
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -73,11 +74,23 @@ class Dropout {
     const T scale = static_cast<T>(1.0 / (1.0 - p_));
     // u >= p  <=>  (bits >> 11) >= ceil(p * 2^53): the uniform's 53-bit integer, no conversion.
     const auto threshold = static_cast<std::uint64_t>(std::ceil(p_ * 9007199254740992.0));
-    T* m = mask_.data();
     if (lane_.before > 0) rng_->discard(static_cast<std::uint64_t>(lane_.before) * per);
-    for (Index i = 0; i < n; ++i) m[i] = (rng_->bits() >> 11) >= threshold ? scale : T(0);
+    y_.resize(x.rows(), x.cols());
+    T* m = mask_.data();
+    T* y = y_.data();
+    const Index cols = x.cols();
+    const bool flat = x.outerStride() == cols;
+    std::uint64_t bits[256];
+    for (Index i0 = 0; i0 < n; i0 += 256) {  // draws in bulk, mask and product in one pass
+      const Index len = std::min<Index>(256, n - i0);
+      rng_->fill_bits(bits, static_cast<std::size_t>(len));
+      for (Index j = 0; j < len; ++j) {
+        const Index i = i0 + j;
+        m[i] = (bits[j] >> 11) >= threshold ? scale : T(0);
+        y[i] = (flat ? x.data()[i] : x(i / cols, i % cols)) * m[i];
+      }
+    }
     if (lane_.after > 0) rng_->discard(static_cast<std::uint64_t>(lane_.after) * per);
-    y_ = x.cwiseProduct(mask_);
     used_mask_ = true;
     return y_;
   }

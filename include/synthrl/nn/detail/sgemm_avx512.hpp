@@ -12,7 +12,7 @@
 /// order, so results do not depend on M or N, nor on how callers split rows between threads.
 /// A row-major A is read where it lies (12 row pointers, prefetched a few lines ahead; a tile at
 /// the bottom edge is copied into a zero-padded panel); a column-major A is packed per M block
-/// into 12-row panels (k-major), as B is.
+/// into 12-row panels (k-major, 16 floats per k), as B is.
 
 #if defined(__AVX512F__)
 
@@ -25,6 +25,7 @@
 namespace synthrl::detail::sgemm {
 
 inline constexpr Index kMr = 12, kNr = 32, kKc = 256, kNc = 512, kMc = 480;
+inline constexpr Index kPa = 16;  // floats per k in a packed A panel (12 used)
 
 /// Element (i, j) of a matrix at p[i * rs + j * cs]; rs == 1 or cs == 1.
 struct View {
@@ -35,10 +36,10 @@ struct View {
 /// Grow-only packing buffers.
 struct Buffers {
   Vec<float> b;     // (kc, nc) as 32-column panels
-  Vec<float> a;     // (mc, kc) of a column-major A as 12-row panels
+  Vec<float> a;     // (mc, kc) of a column-major A as 12-row panels (16 floats per k)
   Vec<float> edge;  // (kKc, kMr) bottom-edge tile of a row-major A
   void reserve(Index kc, Index nc, Index mc) {
-    const Index nb = kc * ((nc + kNr - 1) / kNr) * kNr, na = kc * ((mc + kMr - 1) / kMr) * kMr;
+    const Index nb = kc * ((nc + kNr - 1) / kNr) * kNr, na = kc * ((mc + kMr - 1) / kMr) * kPa;
     if (b.size() < nb) b.resize(nb);
     if (a.size() < na) a.resize(na);
     if (edge.size() < kKc * kMr) edge.resize(kKc * kMr);
@@ -85,16 +86,16 @@ inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float*
   }
 }
 
-/// Column-major A rows [i0, i0 + mc), K [k0, k0 + kc) -> 12-row panels: panel t, k at
-/// dst + (t kc + k) 12 (rows past mc are zero).
+/// Column-major A rows [i0, i0 + mc), K [k0, k0 + kc) -> 12-row panels padded to 16 floats
+/// per k (one aligned 64-byte store each): panel t, k at dst + (t kc + k) 16; rows past mc are 0.
+/// k outer: every k reads one contiguous stretch of A.
 inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float* dst) {
-  for (Index t = 0; t * kMr < mc; ++t) {
-    const Index h = std::min(kMr, mc - t * kMr);
-    float* d = dst + t * kc * kMr;
-    const __mmask16 m = lanes(h);
-    for (Index k = 0; k < kc; ++k) {
-      const float* s = A.p + (k0 + k) * A.cs + i0 + t * kMr;
-      _mm512_mask_storeu_ps(d + k * kMr, __mmask16(0x0FFF), _mm512_maskz_loadu_ps(m, s));
+  const Index panels = (mc + kMr - 1) / kMr;
+  for (Index k = 0; k < kc; ++k) {
+    const float* s = A.p + (k0 + k) * A.cs + i0;
+    for (Index t = 0; t < panels; ++t) {
+      const __mmask16 m = lanes(std::min(kMr, mc - t * kMr));
+      _mm512_store_ps(dst + (t * kc + k) * kPa, _mm512_maskz_loadu_ps(m, s + t * kMr));
     }
   }
 }
@@ -185,8 +186,8 @@ inline void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, c
             const Index mr = std::min(kMr, ic + mc - i);
             float* c = C + i * ldc + jc + q * kNr;
             if (!row_a) {  // packed panel
-              tile<false>(kc, buf.a.data() + (i - ic) * kc, kMr, bp, c, ldc, mr, m0, m1, alpha,
-                          add);
+              tile<false>(kc, buf.a.data() + (i - ic) / kMr * kc * kPa, kPa, bp, c, ldc, mr, m0,
+                          m1, alpha, add);
             } else if (mr == kMr) {
               tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add);
             } else {  // bottom edge: zero-padded copy of the tile's rows
