@@ -16,11 +16,15 @@ Each case times one complete training update written the way the reference PyTor
 The models are written here from the specification (the golden-value oracles in tools/ use float64
 and tiny sizes, so they are not reused). Nothing is compiled or scripted: plain eager PyTorch.
 
-For every case and thread count (torch.set_num_threads 1 and 2) the script warms up, then times a
-fixed number of updates chosen to take about --seconds, and reports updates per second. The
-best thread count is the case's result. Output: ONE JSON object on stdout, e.g.
+For every case and thread setting (torch.set_num_threads 1 and 2; with OpenBLAS under torch also
+torch 1 + OpenBLAS 2) the script warms up, then times a fixed number of updates chosen to take
+about --seconds, and reports updates per second. The best setting is the case's result. The
+JSON also names the BLAS torch calls and its one-thread SGEMM GFLOP/s: Debian's torch uses the
+system libblas.so.3, and netlib's reference BLAS there (~3 GFLOP/s) is no fair baseline.
+Output: ONE JSON object on stdout, e.g.
   {"cql_updates_per_s": 17.6, "forward_dynamics_updates_per_s": ..., "dt_updates_per_s": ...,
-   "threads": {"cql": {"1": ..., "2": ...}, ...}, "torch": "1.13.0"}
+   "threads": {"cql": {"1": ..., "2": ...}, ...}, "torch": "1.13.0", "blas": path,
+   "sgemm_gflops_1thread": 80.0}
 
 Usage: /usr/bin/python3 tools/torch_baseline.py [--cases cql,fd,dt[,gpt]] [--seconds 5]
 """
@@ -298,13 +302,15 @@ def blas_library():
     return sorted(paths)[0] if paths else "unknown"
 
 
-def set_threads(nt, blas):
-    """torch.set_num_threads does not reach a BLAS that torch was not built against; tell OpenBLAS."""
-    torch.set_num_threads(nt)
+def set_threads(n_torch, n_blas, blas):
+    """torch.set_num_threads does not reach a BLAS that torch was not built against (Debian's torch
+    calls libblas.so.3), so OpenBLAS gets its own count. Returns False if the BLAS has no threads."""
+    torch.set_num_threads(n_torch)
     try:
-        ctypes.CDLL(blas).openblas_set_num_threads(nt)
+        ctypes.CDLL(blas).openblas_set_num_threads(n_blas)
+        return True
     except (OSError, AttributeError):
-        pass
+        return False
 
 
 def sgemm_gflops():
@@ -348,15 +354,20 @@ def main():
         sys.exit("torch_baseline: unknown case %s or --seconds <= 0 (got %s)" % (bad, args.seconds))
     threads = [int(t) for t in args.threads.split(",")]
     blas = blas_library()
-    set_threads(1, blas)
+    threaded_blas = set_threads(1, 1, blas)
+    # Thread settings tried: "N" = torch and BLAS both N; with OpenBLAS also "1+blasN" (torch 1,
+    # BLAS N), because OpenBLAS's threads and torch's OpenMP threads together oversubscribe 2 cores.
+    configs = [(str(n), n, n) for n in threads]
+    if threaded_blas and max(threads) > 1:
+        configs.append(("1+blas%d" % max(threads), 1, max(threads)))
     out = {"threads": {}, "torch": torch.__version__, "seconds": args.seconds, "blas": blas,
            "sgemm_gflops_1thread": round(sgemm_gflops(), 2)}
     for case in cases:
         out["threads"][case] = {}
-        for nt in threads:
-            set_threads(nt, blas)
+        for name, n_torch, n_blas in configs:
+            set_threads(n_torch, n_blas, blas)
             torch.manual_seed(0)
-            out["threads"][case][str(nt)] = round(rate(makers[case](), args.seconds), 4)
+            out["threads"][case][name] = round(rate(makers[case](), args.seconds), 4)
         out[keys[case]] = max(out["threads"][case].values())
     print(json.dumps(out))
 
