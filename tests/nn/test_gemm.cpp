@@ -3,6 +3,8 @@
 // M blocks, accumulate and alpha. On AVX-512 machines this exercises synthrl's float kernel.
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 #include <synthrl/core/rng.hpp>
 #include <synthrl/nn/detail/gemm.hpp>
 
@@ -112,4 +114,36 @@ TEST_CASE("gemm rejects operands whose shapes do not chain", "[gemm]") {
   CHECK_THROWS_AS(synthrl::detail::gemm(ws, c, a, b, 1.0f, false), synthrl::LogicError);
   CHECK_THROWS_WITH(synthrl::detail::gemm(ws, c, a, b, 1.0f, false),
                     Catch::Contains("(30, 49), (30, 40), (40, 50)"));
+}
+
+TEST_CASE("gemm epilogues equal the separate element-wise passes bit for bit", "[gemm]") {
+  synthrl::Rng rng(5);
+  synthrl::detail::GemmWorkspace<float> ws;
+  for (Index K : {7, 300}) {  // one K block and two (the epilogue runs once, after the last)
+    const Index M = 37, N = 45;
+    const Mat<float> a = random_mat(M, K, rng), b = random_mat(N, K, rng);
+    Mat<float> plain(M, N);
+    synthrl::detail::gemm(ws, plain, a, b.transpose(), 1.0f, false);
+    CAPTURE(K);
+
+    Mat<float> bias = random_mat(1, N, rng), fused(M, N);
+    synthrl::detail::gemm(ws, fused, a, b.transpose(), 1.0f, false,
+                          synthrl::detail::BiasRelu<float>{bias.data()});
+    const Mat<float> want = (plain.array().rowwise() + bias.row(0).array()).cwiseMax(0.0f);
+    CHECK(fused == want);
+
+    const Mat<float> h = random_mat(M, N, rng);
+    Mat<float> gated = random_mat(M, N, rng);
+    const Mat<float> before = gated;
+    std::vector<float> acc(N, 0.5f), acc_want(N, 0.5f);
+    const Index g = 30;
+    synthrl::detail::gemm(ws, gated, a, b.transpose(), 1.0f, true,
+                          synthrl::detail::ReluGateSum<float>{{h.data(), N}, acc.data(), g});
+    const Mat<float> sum = before + plain;  // equal up to the order of the K-block additions
+    const Mat<float> gate_want = (h.array() > 0.0f).select(sum.array(), 0.0f);
+    CHECK((gated - gate_want).cwiseAbs().maxCoeff() <= 1e-5f);
+    for (Index r = 0; r < g; ++r)
+      for (Index j = 0; j < N; ++j) acc_want[j] += gated(r, j);
+    for (Index j = 0; j < N; ++j) CHECK(acc[j] == acc_want[j]);
+  }
 }

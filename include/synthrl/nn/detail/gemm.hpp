@@ -23,6 +23,7 @@
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/gemm_epilogue.hpp"
 #include "synthrl/nn/detail/parallel.hpp"
 #include "synthrl/nn/detail/sgemm_avx512.hpp"
 
@@ -92,11 +93,13 @@ class GemmWorkspace : public Eigen::internal::level3_blocking<T, T> {
   Vec<T> a_, b_;  // aligned packing buffers (grow only)
 };
 
-/// dst = alpha * lhs * rhs (accumulate = false) or dst += alpha * lhs * rhs (accumulate = true).
-/// dst must already have shape (lhs.rows(), rhs.cols()).
-template <class Dst, class Lhs, class Rhs, class T = typename Dst::Scalar>
+/// dst = epi(alpha * lhs * rhs) (accumulate = false) or dst = epi(dst + alpha * lhs * rhs)
+/// (accumulate = true); epi from gemm_epilogue.hpp. dst must already have shape
+/// (lhs.rows(), rhs.cols()).
+template <class Dst, class Lhs, class Rhs, class T = typename Dst::Scalar,
+          class Epi = NoEpilogue>
 void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T alpha,
-          bool accumulate) {
+          bool accumulate, const Epi& epi = {}) {
   namespace in = Eigen::internal;
   using D = std::remove_reference_t<Dst>;
   using LhsTraits = in::blas_traits<Lhs>;
@@ -117,12 +120,14 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
                      "dst (m, n) = lhs (m, k) rhs (k, n)");
   if (dst.rows() == 0 || dst.cols() == 0 || a_lhs.cols() == 0) {
     if (!accumulate) dst.setZero();
+    epi.apply(dst);
     return;
   }
   if (a_rhs.rows() + dst.rows() + dst.cols() < EIGEN_GEMM_TO_COEFFBASED_THRESHOLD ||
       dst.rows() == 1 || dst.cols() == 1) {
     if (!accumulate) dst.setZero();
     dst.noalias() += alpha * a_lhs.lazyProduct(a_rhs);  // tiny or matrix-vector: no packing
+    epi.apply(dst);
     return;
   }
 #if defined(__AVX512F__)
@@ -137,7 +142,7 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
           return sgemm::View{x.data(), 1, x.outerStride()};
       };
       sgemm::gemm(ws.own(), dst.data(), dst.outerStride(), dst.rows(), dst.cols(), a_lhs.cols(),
-                  view(a_lhs), view(a_rhs), alpha, accumulate);
+                  view(a_lhs), view(a_rhs), alpha, accumulate, epi);
       return;
     }
   }
@@ -154,6 +159,7 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
   ws.allocateAll();
   in::parallelize_gemm<true>(Functor(lhs, rhs, dst, alpha, ws), a_lhs.rows(), a_rhs.cols(),
                              a_lhs.cols(), true);
+  epi.apply(dst);
 }
 
 }  // namespace synthrl::detail

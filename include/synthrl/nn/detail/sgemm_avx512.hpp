@@ -88,24 +88,24 @@ inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float*
 
 /// Column-major A rows [i0, i0 + mc), K [k0, k0 + kc) -> 12-row panels padded to 16 floats
 /// per k (one aligned 64-byte store each): panel t, k at dst + (t kc + k) 16; rows past mc are 0.
-/// k outer: every k reads one contiguous stretch of A.
+/// (Panel-outer: the panels of one k are 16 KB apart and would collide in the L1 sets.)
 inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float* dst) {
-  const Index panels = (mc + kMr - 1) / kMr;
-  for (Index k = 0; k < kc; ++k) {
-    const float* s = A.p + (k0 + k) * A.cs + i0;
-    for (Index t = 0; t < panels; ++t) {
-      const __mmask16 m = lanes(std::min(kMr, mc - t * kMr));
-      _mm512_store_ps(dst + (t * kc + k) * kPa, _mm512_maskz_loadu_ps(m, s + t * kMr));
-    }
+  for (Index t = 0; t * kMr < mc; ++t) {
+    const __mmask16 m = lanes(std::min(kMr, mc - t * kMr));
+    const float* s = A.p + k0 * A.cs + i0 + t * kMr;
+    float* d = dst + t * kc * kPa;
+    for (Index k = 0; k < kc; ++k)
+      _mm512_store_ps(d + k * kPa, _mm512_maskz_loadu_ps(m, s + k * A.cs));
   }
 }
 
 /// One tile: rows [0, mr) of C (ldc) get alpha * sum_k A(r, k) Bp(k, :) (masked to m0|m1
 /// columns), added to C when `add`. Row-major A: A(r, k) at a[r lda + k]; column-major A:
 /// A(r, k) at a[k lda + r]; all 12 rows must be readable.
-template <bool kRowMajorA>
+template <bool kRowMajorA, class Epi>
 inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c, Index ldc,
-                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add) {
+                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add, const Epi& epi,
+                 Index row0, Index col0, bool last) {
   __m512 acc[kMr][2];
 #pragma GCC unroll 12
   for (int r = 0; r < kMr; ++r) acc[r][0] = acc[r][1] = _mm512_setzero_ps();
@@ -158,19 +158,24 @@ inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c,
       v0 = _mm512_add_ps(_mm512_maskz_loadu_ps(m0, cr), v0);
       v1 = _mm512_add_ps(_mm512_maskz_loadu_ps(m1, cr + 16), v1);
     }
+    if (Epi::kActive && last) {
+      v0 = epi.apply16(row0 + r, col0, v0, m0);
+      v1 = epi.apply16(row0 + r, col0 + 16, v1, m1);
+    }
     _mm512_mask_storeu_ps(cr, m0, v0);
     _mm512_mask_storeu_ps(cr + 16, m1, v1);
   }
 }
 
-/// C (M, N; row stride ldc) = alpha A B (+ C when accumulate). K >= 1.
-inline void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
-                 const View& B, float alpha, bool accumulate) {
+/// C (M, N; row stride ldc) = epi(alpha A B (+ C when accumulate)). K >= 1.
+template <class Epi>
+void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
+          const View& B, float alpha, bool accumulate, const Epi& epi) {
   const bool row_a = A.cs == 1;
   const Index lda = row_a ? A.rs : A.cs;
   for (Index pc = 0; pc < K; pc += kKc) {
     const Index kc = std::min(kKc, K - pc);
-    const bool add = accumulate || pc > 0;
+    const bool add = accumulate || pc > 0, last = pc + kc == K;
     for (Index jc = 0; jc < N; jc += kNc) {
       const Index nc = std::min(kNc, N - jc);
       buf.reserve(kc, nc, std::min(kMc, M));
@@ -187,15 +192,17 @@ inline void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, c
             float* c = C + i * ldc + jc + q * kNr;
             if (!row_a) {  // packed panel
               tile<false>(kc, buf.a.data() + (i - ic) / kMr * kc * kPa, kPa, bp, c, ldc, mr, m0,
-                          m1, alpha, add);
+                          m1, alpha, add, epi, i, jc + q * kNr, last);
             } else if (mr == kMr) {
-              tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add);
+              tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
+                         jc + q * kNr, last);
             } else {  // bottom edge: zero-padded copy of the tile's rows
               float* ap = buf.edge.data();
               for (Index k = 0; k < kc; ++k)
                 for (Index r = 0; r < kMr; ++r)
                   ap[k * kMr + r] = r < mr ? A.p[(i + r) * lda + pc + k] : 0.0f;
-              tile<false>(kc, ap, kMr, bp, c, ldc, mr, m0, m1, alpha, add);
+              tile<false>(kc, ap, kMr, bp, c, ldc, mr, m0, m1, alpha, add, epi, i, jc + q * kNr,
+                          last);
             }
           }
         }

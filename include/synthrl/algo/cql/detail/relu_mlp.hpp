@@ -61,8 +61,7 @@ class ReluMlp {
     for (std::size_t k = 0; k < h_.size(); ++k) {
       Linear<T>& L = layers_[k];
       h_[k].resize(h->rows(), L.out_features());
-      gemm(ws_, h_[k], *h, L.weight().transpose(), T(1), false);
-      h_[k].array() = (h_[k].array().rowwise() + L.bias().array()).cwiseMax(T(0));  // one pass
+      gemm(ws_, h_[k], *h, L.weight().transpose(), T(1), false, BiasRelu<T>{L.bias().data()});
       h = &h_[k];
     }
     return *h;
@@ -87,9 +86,9 @@ class ReluMlp {
       const Linear<T>& L = layers_[k];
       Mat<T>& out = work[k % 2];
       out.resize(x.rows(), L.out_features());
-      if (h == nullptr) gemm(ws_, out, x, L.weight().transpose(), T(1), false);
-      else gemm(ws_, out, *h, L.weight().transpose(), T(1), false);
-      out.array() = (out.array().rowwise() + L.bias().array()).cwiseMax(T(0));
+      const BiasRelu<T> bias_relu{L.bias().data()};
+      if (h == nullptr) gemm(ws_, out, x, L.weight().transpose(), T(1), false, bias_relu);
+      else gemm(ws_, out, *h, L.weight().transpose(), T(1), false, bias_relu);
       h = &out;
     }
     const Linear<T>& L = layers_.back();
@@ -169,15 +168,17 @@ class ReluMlp {
     for (std::size_t kk = h_.size(); kk-- > 0;) {
       Mat<T>& dz = dz_[kk];
       const Mat<T>& hk1 = h_[kk];  // output of layer kk
+      Linear<T>& L = layers_[kk];
+      // dz = dh * ReLU'(z) with ReLU'(z) = [h > 0]; db += sum of rows [0, g) of dz.
+      const ReluGateSum<T> relu_grad{{hk1.data(), hk1.cols()}, L.bias_grad().data(), g};
       if (kk + 1 < h_.size()) {
         dz.resize(N, hk1.cols());
-        gemm(ws_, dz, dz_[kk + 1], layers_[kk + 1].weight(), T(1), false);
+        gemm(ws_, dz, dz_[kk + 1], layers_[kk + 1].weight(), T(1), false, relu_grad);
+      } else {
+        relu_grad.apply(dz);
       }
-      dz = (hk1.array() > T(0)).select(dz.array(), T(0));  // ReLU'(z) = [h > 0]
       const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
-      Linear<T>& L = layers_[kk];
       gemm(ws_, L.weight_grad(), dz.topRows(g).transpose(), hin.topRows(g), T(1), true);
-      add_row_sums(dz, g, L.bias_grad());
     }
     const Index nr = N - dx_row0, nc = in_features() - dx_col0;
     dx_.resize(nr, nc);
