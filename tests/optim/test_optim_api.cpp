@@ -7,6 +7,7 @@
 #include <string>
 
 #include "optim_test_util.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/optim/adam.hpp"
 #include "synthrl/optim/clip.hpp"
@@ -316,4 +317,57 @@ TEMPLATE_TEST_CASE("Adam/AdamW: a long tensor updates exactly like its elements 
     return AdamW<T>(std::move(ps),
                     AdamWConfig{1e-2, 0.9, 0.999, 1e-6, 0.1, AdamWVariant::HuggingFace});
   });
+}
+
+namespace {
+// Runs the second task first: a split whose halves depended on each other would show.
+struct ReversedLanes {
+  int calls = 0;
+  template <class F0, class F1>
+  void run(F0&& f0, F1&& f1) {
+    ++calls;
+    f1();
+    f0();
+  }
+};
+}  // namespace
+
+TEST_CASE("Adam/AdamW: step(lanes) splits the parameters and gives the bits of step()",
+          "[optim]") {
+  auto check = [](std::vector<int> order) {
+    TinyModule<float> a, b, c;
+    prepare(a);
+    prepare(b);
+    prepare(c);
+    auto pa = collect_params<float>(a), pb = collect_params<float>(b), pc = collect_params<float>(c);
+    auto pick = [&](std::vector<ParamRef<float>>& ps) {
+      std::vector<ParamRef<float>> list;
+      for (int i : order) list.push_back(ps[static_cast<std::size_t>(i)]);
+      return list;
+    };
+    AdamW<float> serial(pick(pa), AdamWConfig{1e-2, 0.9, 0.999, 1e-6, 1e-4});
+    AdamW<float> reversed(pick(pb), AdamWConfig{1e-2, 0.9, 0.999, 1e-6, 1e-4});
+    AdamW<float> threaded(pick(pc), AdamWConfig{1e-2, 0.9, 0.999, 1e-6, 1e-4});
+    ReversedLanes rev;
+    detail::TwoLane two(2);
+    for (int k = 0; k < 6; ++k) {
+      optim_test::set_grads(pa, k);
+      optim_test::set_grads(pb, k);
+      optim_test::set_grads(pc, k);
+      serial.step();
+      reversed.step(rev);
+      threaded.step(two);
+    }
+    CHECK(rev.calls == 6);
+    CHECK(reversed.steps() == 6);
+    CHECK(threaded.steps() == 6);
+    for (const auto* m : {&b, &c}) {
+      CHECK(same_bits(m->w, a.w));
+      CHECK(m->b == a.b);
+      CHECK(same_bits(m->e, a.e));
+    }
+  };
+  check({0, 1, 2});
+  check({0, 2, 1, 2});  // a repeated tensor stays on one side of the split
+  check({2, 0, 1, 2});
 }

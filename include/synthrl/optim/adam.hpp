@@ -174,12 +174,16 @@ class AdamBase {
 
   /// One update of every entry with `rule`; the caller has checked nothing, so this only reads.
   void step_impl(AdamRule rule) {
-    for (std::size_t i = 0; i < params_.size(); ++i) {
-      const std::size_t s = slot_[i];
-      const std::int64_t t = ++state_step_[s];
-      const double wd = decay_[i] ? wd_ : 0.0;
-      update(rule, params_[i], m_.data() + offset_[s], v_.data() + offset_[s], t, wd);
-    }
+    step_entries(rule, 0, params_.size());
+    ++steps_;
+  }
+  /// The same update with entries [0, cut) on lane 0 and [cut, n) on lane 1, where `cut`
+  /// halves the elements without splitting a repeated tensor: every entry sees the same
+  /// operations as in step_impl(rule), so the results are identical.
+  template <class Lanes>
+  void step_impl(AdamRule rule, Lanes& lanes) {
+    lanes.run([&] { step_entries(rule, 0, cut_); },
+              [&] { step_entries(rule, cut_, params_.size()); });
     ++steps_;
   }
 
@@ -263,6 +267,35 @@ class AdamBase {
     for (; j < len; ++j) out[j] = std::sqrt(in[j]);
   }
 
+  void step_entries(AdamRule rule, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t s = slot_[i];
+      const std::int64_t t = ++state_step_[s];
+      const double wd = decay_[i] ? wd_ : 0.0;
+      update(rule, params_[i], m_.data() + offset_[s], v_.data() + offset_[s], t, wd);
+    }
+  }
+
+  // Lane split: the first entry boundary at or after half of the elements such that no state
+  // slot has entries on both sides (none: everything on lane 0).
+  void choose_cut() {
+    const std::size_t n = params_.size();
+    std::vector<std::size_t> last(state_param_.size(), 0);  // slot -> last entry using it
+    for (std::size_t i = 0; i < n; ++i) last[slot_[i]] = i;
+    Index total = 0, seen = 0;
+    for (const auto& p : params_) total += p.size();
+    std::size_t reach = 0;  // max last-use over entries [0, i)
+    cut_ = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i > 0 && reach < i && 2 * seen >= total) {
+        cut_ = i;
+        return;
+      }
+      seen += params_[i].size();
+      reach = std::max(reach, last[slot_[i]]);
+    }
+  }
+
   void build_slots(const std::string& where, const DecayFilter& decay) {
     slot_.resize(params_.size());
     decay_.resize(params_.size());
@@ -302,6 +335,7 @@ class AdamBase {
     }
     m_ = Vec<T>::Zero(total);
     v_ = Vec<T>::Zero(total);
+    choose_cut();
   }
 
   static bool overlaps(const T* a, Index na, const T* b, Index nb) {
@@ -317,6 +351,7 @@ class AdamBase {
   std::vector<std::size_t> state_param_;  // slot -> first entry using it
   std::vector<Index> offset_;             // slot -> offset into m_, v_
   std::vector<std::int64_t> state_step_;  // slot -> its own step count
+  std::size_t cut_ = 0;                   // lane split of the entries (step_impl with lanes)
   Vec<T> m_, v_;                          // (sum of distinct parameter sizes)
   double lr_, beta1_, beta2_, eps_, wd_;
   std::int64_t steps_ = 0;
@@ -340,6 +375,10 @@ class Adam : public detail::AdamBase<T> {
 
   /// One update of every parameter from its current gradient. Allocates nothing.
   void step() { this->step_impl(detail::AdamRule::L2); }
+  /// The same update, half of the parameters on each of two lanes (`lanes.run(f0, f1)`, e.g.
+  /// detail::TwoLane); results identical to step().
+  template <class Lanes>
+  void step(Lanes& lanes) { this->step_impl(detail::AdamRule::L2, lanes); }
 };
 
 /// AdamW with decoupled weight decay, torch (1.13) or transformers (4.12) flavour.
@@ -365,6 +404,13 @@ class AdamW : public detail::AdamBase<T> {
   void step() {
     this->step_impl(variant_ == AdamWVariant::Torch ? detail::AdamRule::DecoupledTorch
                                                     : detail::AdamRule::DecoupledHuggingFace);
+  }
+  /// The same update on two lanes (see Adam::step(lanes)).
+  template <class Lanes>
+  void step(Lanes& lanes) {
+    this->step_impl(variant_ == AdamWVariant::Torch ? detail::AdamRule::DecoupledTorch
+                                                    : detail::AdamRule::DecoupledHuggingFace,
+                    lanes);
   }
   AdamWVariant variant() const { return variant_; }
 

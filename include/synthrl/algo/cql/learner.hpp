@@ -281,7 +281,7 @@ class CqlLearner {
   void apply_gradients() {
     if (cfg_.automatic_entropy) alpha_optimizer().step();
     policy_optimizer().step();
-    q_optimizer().step();
+    q_optimizer().step(lanes_);  // critic 1 and critic 2 halves on the two lanes
     soft_update_targets();
   }
 

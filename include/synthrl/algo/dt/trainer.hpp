@@ -153,7 +153,7 @@ class DtTrainer {
     }
     last_grad_norm_ = clip_grad_norm(params_, cfg_.clip_norm);
     apply_schedule(opt_, schedule_, cfg_.lr, k);
-    opt_.step();
+    opt_.step(lanes_);  // one lane when threads = 1
     model_.eval();
     if (replica_) replica_->eval();
     return loss;

@@ -118,7 +118,7 @@ class ForwardDynamicsPretrainer {
     if (!std::isfinite(loss))
       fail<NumericalError>("ForwardDynamicsPretrainer::step",
                            "non-finite loss at update " + std::to_string(updates_ + 1));
-    opt_.step();
+    opt_.step(lanes_);  // critic 1 and critic 2 halves on the two lanes
     ++updates_;
     return loss;
   }

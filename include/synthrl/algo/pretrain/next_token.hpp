@@ -205,7 +205,7 @@ class NextTokenTrainer {
       fail<NumericalError>("NextTokenTrainer::step", "loss at update " + std::to_string(k), loss,
                            "a finite number");
     apply_schedule(opt_, schedule_, cfg_.lr, k);
-    opt_.step();
+    opt_.step(lanes_);  // one lane when threads = 1
     return loss;
   }
 
