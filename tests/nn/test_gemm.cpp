@@ -128,6 +128,9 @@ TEST_CASE("gemm epilogues equal the separate element-wise passes bit for bit", "
 
     Mat<float> bias = random_mat(1, N, rng), fused(M, N);
     synthrl::detail::gemm(ws, fused, a, b.transpose(), 1.0f, false,
+                          synthrl::detail::BiasAdd<float>{bias.data()});
+    CHECK(fused == Mat<float>(plain.rowwise() + bias.row(0)));
+    synthrl::detail::gemm(ws, fused, a, b.transpose(), 1.0f, false,
                           synthrl::detail::BiasRelu<float>{bias.data()});
     const Mat<float> want = (plain.array().rowwise() + bias.row(0).array()).cwiseMax(0.0f);
     CHECK(fused == want);

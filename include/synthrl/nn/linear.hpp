@@ -44,8 +44,10 @@ class Linear {
     check_cols("Linear::forward", "x", x, W_.cols());
     x_ = x;
     y_.resize(x.rows(), W_.rows());
-    detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false);
-    if (has_bias_) y_.rowwise() += b_;
+    if (has_bias_)
+      detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false, detail::BiasAdd<T>{b_.data()});
+    else
+      detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false);
     return y_;
   }
 

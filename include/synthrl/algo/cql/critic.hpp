@@ -9,7 +9,7 @@
 ///
 /// Both heads read the same features; CQL fine-tuning uses only Q, pre-training only s'_hat.
 /// Backward formulas are in detail/relu_mlp.hpp; the next-obs head adds
-///   dW_n += ds'^T h,  db_n += sum ds',  dh = ds' W_n.
+///   dW_n += ds'^T h,  db_n += sum ds',  dh = ds' W_n (formed inside ReluMlp::backward_through).
 
 #include <concepts>
 #include <vector>
@@ -74,9 +74,7 @@ class CqlCritic {
     const Mat<T>& h = net_.features();
     detail::gemm(ws_, next_obs_.weight_grad(), dpred.transpose(), h, T(1), true);
     for (Index r = 0; r < dpred.rows(); ++r) next_obs_.bias_grad() += dpred.row(r);
-    dh_.resize(dpred.rows(), next_obs_.in_features());
-    detail::gemm(ws_, dh_, dpred, next_obs_.weight(), T(1), false);
-    net_.backward_features(dh_, h.rows(), h.rows(), 0);
+    net_.backward_through(dpred, next_obs_.weight(), h.rows(), h.rows(), 0);
   }
 
   void zero_grad() {
@@ -99,7 +97,7 @@ class CqlCritic {
   Index obs_dim_ = 0, act_dim_ = 0;
   detail::ReluMlp<T> net_;
   Linear<T> next_obs_;
-  Mat<T> pred_, dh_;        // (N, S), (N, H)
+  Mat<T> pred_;             // (N, S)
   mutable Mat<T> work_[2];  // predict() scratch (N, H)
   detail::GemmWorkspace<T> ws_;
 };

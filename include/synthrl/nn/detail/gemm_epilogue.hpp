@@ -3,6 +3,7 @@
 /// Element-wise steps fused into a matrix product's store, applied to each output element
 /// once its full sum is known (dst (M, N) row-major):
 ///   NoEpilogue      y
+///   BiasAdd         y = y + b_j                     b (N)     affine layer forward
 ///   BiasRelu        y = max(y + b_j, 0)            b (N)     ReLU layer forward
 ///   ReluGate        y = h_ij > 0 ? y : 0            h (M, N)  ReLU backward through output h
 ///   ReluGateSum     ReluGate, then acc_j += y_ij for rows i < g, in row order (bias gradient)
@@ -26,6 +27,22 @@ struct NoEpilogue {
   void apply(D&) const {}
 #if defined(__AVX512F__)
   __m512 apply16(Index, Index, __m512 v, __mmask16) const { return v; }
+#endif
+};
+
+template <class T>
+struct BiasAdd {
+  static constexpr bool kActive = true;
+  const T* bias;  // (N)
+  template <class D>
+  void apply(D& dst) const {
+    const Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>> b(bias, dst.cols());
+    dst.rowwise() += b;
+  }
+#if defined(__AVX512F__)
+  __m512 apply16(Index, Index j, __m512 v, __mmask16 m) const {
+    return _mm512_add_ps(v, _mm512_maskz_loadu_ps(m, bias + j));
+  }
 #endif
 };
 

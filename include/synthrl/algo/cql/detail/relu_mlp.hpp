@@ -111,15 +111,20 @@ class ReluMlp {
     const Index g = grad_rows;
     L.weight_grad().noalias() += dy.topRows(g).transpose() * hL.topRows(g);
     add_row_sums(dy, g, L.bias_grad());
-    Mat<T>& dh = dz_.back();  // written in place: backward_hidden starts from it
-    dh.resize(hL.rows(), hL.cols());
     if (L.out_features() == 1) {
-      // Rank-1: dh = dy w (one scalar per row).
-      dh.noalias() = dy.col(0) * L.weight().row(0);
+      // Rank-1: dz_L = [h_L > 0] dy w, one pass that also adds rows [0, g) into db_L.
+      Mat<T>& dz = dz_.back();
+      dz.resize(hL.rows(), hL.cols());
+      const auto w = L.weight().row(0).array();
+      auto& db = layers_[layers_.size() - 2].bias_grad();
+      for (Index r = 0; r < hL.rows(); ++r) {
+        dz.row(r) = (hL.row(r).array() > T(0)).select(dy(r, 0) * w, T(0));
+        if (r < g) db += dz.row(r);
+      }
+      backward_hidden(grad_rows, dx_row0, dx_col0, true);
     } else {
-      dh.noalias() = dy * L.weight();
+      backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0);
     }
-    backward_hidden(grad_rows, dx_row0, dx_col0);
   }
 
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
@@ -128,7 +133,25 @@ class ReluMlp {
     require_forwarded("ReluMlp::backward_features", x_);
     check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
     dz_.back() = dh;
-    backward_hidden(grad_rows, dx_row0, dx_col0);
+    backward_hidden(grad_rows, dx_row0, dx_col0, false);
+  }
+
+  /// Back-propagates dh = dy W (dy (N, m), W (m, H_L): a head on the features) through the
+  /// hidden layers, with dh formed inside the product (no copy, no extra pass).
+  void backward_through(const Eigen::Ref<const Mat<T>>& dy, const Mat<T>& W, Index grad_rows,
+                        Index dx_row0, Index dx_col0) {
+    require_forwarded("ReluMlp::backward_through", x_);
+    check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
+    check_cols("ReluMlp::backward_through", "W", W, feature_dim());
+    require(grad_rows >= 0 && grad_rows <= x_.rows(), "ReluMlp::backward", "grad_rows",
+            grad_rows, "in [0, N]");
+    const Mat<T>& hL = h_.back();
+    Mat<T>& dz = dz_.back();
+    dz.resize(hL.rows(), hL.cols());
+    gemm(ws_, dz, dy, W, T(1), false,
+         ReluGateSum<T>{{hL.data(), hL.cols()}, layers_[layers_.size() - 2].bias_grad().data(),
+                        grad_rows});
+    backward_hidden(grad_rows, dx_row0, dx_col0, true);
   }
 
   const Mat<T>& input_grad() const { return dx_; }
@@ -156,8 +179,9 @@ class ReluMlp {
     for (Index r = 0; r < g; ++r) acc += m.row(r);
   }
 
-  // Back-propagation through the hidden layers from dL/dh_L held in dz_.back().
-  void backward_hidden(Index grad_rows, Index dx_row0, Index dx_col0) {
+  // Back-propagation through the hidden layers from dL/dh_L held in dz_.back() (already
+  // through the top ReLU, with its bias gradient added, when `top_done`).
+  void backward_hidden(Index grad_rows, Index dx_row0, Index dx_col0, bool top_done) {
     const Index N = x_.rows();
     require(grad_rows >= 0 && grad_rows <= N, "ReluMlp::backward", "grad_rows", grad_rows,
             "in [0, N]");
@@ -174,7 +198,7 @@ class ReluMlp {
       if (kk + 1 < h_.size()) {
         dz.resize(N, hk1.cols());
         gemm(ws_, dz, dz_[kk + 1], layers_[kk + 1].weight(), T(1), false, relu_grad);
-      } else {
+      } else if (!top_done) {
         relu_grad.apply(dz);
       }
       const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
