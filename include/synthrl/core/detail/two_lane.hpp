@@ -4,7 +4,7 @@
 /// `run(f0, f1)` executes f0 on the calling thread and f1 on the worker, then waits; no
 /// allocation per call (the task is passed as a pointer plus a trampoline). An exception in
 /// either task is rethrown in the caller after both finished.
-/// Hand-over: a task generation counter in an atomic; each side spins for up to ~50 us before
+/// Hand-over: a task generation counter in an atomic; each side spins for up to ~300 us before
 /// sleeping on it (futex), so the many short tasks of one update are not delayed by wake-ups.
 /// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner, the pre-trainer and the DT trainer
 /// around each update) makes Eigen's own products single-threaded for that time and restores
@@ -46,6 +46,10 @@ class EigenSingleThread {
 
 class TwoLane {
  public:
+  /// A waiting side spins this long before sleeping: longer than the serial work between two
+  /// hand-overs of a forward-dynamics step, so the worker is awake when the next task comes
+  /// (300 us measured 10-20% faster than 50 us there; a futex wake costs tens of us on a VM).
+  static constexpr int kSpinMicros = 300;
   explicit TwoLane(int lanes = 2) : lanes_(lanes < 2 ? 1 : 2) {
     if (lanes_ == 2) worker_ = std::thread([this] { loop(); });
   }
@@ -87,10 +91,10 @@ class TwoLane {
   }
 
  private:
-  // Waits until `done(value of a)` holds: spins for up to 50 us, then sleeps on the atomic.
+  // Waits until `done(value of a)` holds: spins for up to kSpinMicros, then sleeps on the atomic.
   template <class Done>
   static void spin_then_wait(const std::atomic<std::uint32_t>& a, Done done) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(kSpinMicros);
     for (int i = 0;; ++i) {
       const std::uint32_t v = a.load(std::memory_order_acquire);
       if (done(v)) return;

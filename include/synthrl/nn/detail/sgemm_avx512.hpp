@@ -10,8 +10,8 @@
 ///       for each 12-row tile:  tile = sum_k A[tile rows, k] B[k, panel]   (A read in place, L2)
 /// Each C element adds its products in increasing k inside a K block and adds the blocks in
 /// order, so results do not depend on M or N, nor on how callers split rows between threads.
-/// A row-major A is read where it lies (12 row pointers, prefetched a few lines ahead; a tile at
-/// the bottom edge is copied into a zero-padded panel); a column-major A is packed per M block
+/// A row-major A is read where it lies (12 row pointers, prefetched a few lines ahead; the tile at
+/// a block's bottom edge is copied once into a zero-padded panel); a column-major A is packed per M block
 /// into 12-row panels (k-major, 16 floats per k), as B is.
 
 #if defined(__AVX512F__)
@@ -182,7 +182,15 @@ void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const Vi
       pack_b(B, pc, kc, jc, nc, buf.b.data());
       for (Index ic = 0; ic < M; ic += kMc) {
         const Index mc = std::min(kMc, M - ic);
-        if (!row_a) pack_a(A, ic, mc, pc, kc, buf.a.data());
+        const Index full = mc / kMr * kMr;  // rows of whole tiles
+        if (!row_a) {
+          pack_a(A, ic, mc, pc, kc, buf.a.data());
+        } else if (full < mc) {  // bottom edge of a row-major A: zero-padded copy, once per block
+          float* ap = buf.edge.data();
+          for (Index k = 0; k < kc; ++k)
+            for (Index r = 0; r < kMr; ++r)
+              ap[k * kMr + r] = full + r < mc ? A.p[(ic + full + r) * lda + pc + k] : 0.0f;
+        }
         for (Index q = 0; q * kNr < nc; ++q) {
           const Index w = std::min(kNr, nc - q * kNr);
           const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
@@ -196,13 +204,9 @@ void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const Vi
             } else if (mr == kMr) {
               tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
                          jc + q * kNr, last);
-            } else {  // bottom edge: zero-padded copy of the tile's rows
-              float* ap = buf.edge.data();
-              for (Index k = 0; k < kc; ++k)
-                for (Index r = 0; r < kMr; ++r)
-                  ap[k * kMr + r] = r < mr ? A.p[(i + r) * lda + pc + k] : 0.0f;
-              tile<false>(kc, ap, kMr, bp, c, ldc, mr, m0, m1, alpha, add, epi, i, jc + q * kNr,
-                          last);
+            } else {  // bottom edge, copied above
+              tile<false>(kc, buf.edge.data(), kMr, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
+                          jc + q * kNr, last);
             }
           }
         }
