@@ -2,14 +2,19 @@
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
-// Measured on an idle 2-core Xeon (AVX-512), native build, --benchmark_repetitions=3:
-//   BM_CqlUpdate_Step/1/256        25.8-26.1 ms (38-39 updates/s)
-//   BM_CqlUpdate_Step/2/256        15.5-18.5 ms (54-64 updates/s = 3.1-3.7x PyTorch; target >= 53)
-//   BM_ForwardDynamics_Step/1/256  2.23 ms (448/s)
-//   BM_ForwardDynamics_Step/2/256  1.52-1.66 ms (604-662/s: 100k pre-training updates in 151-166 s;
-//                                  target 120 s)
-// Two lanes give 1.4-1.7x: each critic lane streams ~3 MB of activations per layer (2816 rows x
-// 256) through a 2 MB L2, so the lanes share memory bandwidth. Ranges: two idle runs.
+// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3 (two runs,
+// load 0.7-1.4; the machine's speed drifts by up to 1.5x, see benchmarks/README.md):
+//   BM_CqlUpdate_Step/1/256        24.4-25.4 ms (39-41 updates/s)
+//   BM_CqlUpdate_Step/2/256        15.8-17.7 ms (56-63 updates/s = 3.2-3.6x the 17.6/s reference;
+//                                  target >= 53). Same run as PyTorch with OpenBLAS (its best
+//                                  setting here, 24.4/s): 2.6x (scripts/bench-vs-torch)
+//   BM_ForwardDynamics_Step/1/256  2.10-2.19 ms (458-477/s)
+//   BM_ForwardDynamics_Step/2/256  1.29-1.42 ms (704-775/s: 100k pre-training updates in
+//                                  129-142 s; target 120 s). Same run vs PyTorch: 2.8x
+// Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
+// gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
+// lanes. Two lanes give 1.5x (CQL; the actor and the loss assembly stay on one lane) and 1.65x
+// (forward dynamics).
 #include <benchmark/benchmark.h>
 
 #include <vector>

@@ -11,19 +11,21 @@
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
-// Measured on an idle 2-core Xeon (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
-// native build (SYNTHRL_NATIVE):
-//   BM_DtUpdate_Step/64/20/128/1    223-228 ms per update (4.4-4.5/s), 65 GFLOP/s = 31% of one core
-//   BM_DtUpdate_Step/64/20/128/2    123-131 ms per update (7.6-8.1/s), 112-119 GFLOP/s: 1.7-1.85x
-//                                   from two lanes, 2.5-2.6x PyTorch's 3.1/s; the >= 10/s target
-//                                   is not reached (ranges: two idle runs)
-//   BM_GptPretrain_Step/8/1024/128/1   0.80 s per update (85 GFLOP/s, 39% of one core)
-//   BM_GptPretrain_Step/64/1024/128/2  3.26 s per update (168 GFLOP/s = 39% of the 2-core peak;
-//                                      target 50%)
-//   Profile of a DT step: GEMM kernels ~45%, Eigen packing ~13%, dropout masks ~8%, copies and
-//   LayerNorm the rest. The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore
-//   ~18 h of two cores here (80k updates: ~72 h); a Slurm array runs the cells side by side, each
-//   still ~18 h on two CPUs. Demos use scaled-down
+// Measured on a 2-core Xeon VM (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
+// native build (SYNTHRL_NATIVE); two runs at load 0.7-1.4 (speed drifts, see README.md here):
+//   BM_DtUpdate_Step/64/20/128/1    191-196 ms per update (5.1-5.2/s), 75-77 GFLOP/s
+//   BM_DtUpdate_Step/64/20/128/2    113-118 ms per update (8.5-8.8/s), 124-129 GFLOP/s: 1.7x
+//                                   from two lanes, 2.7-2.8x the 3.1/s reference; the >= 10/s
+//                                   target is not reached. Same run as PyTorch with OpenBLAS
+//                                   (4.06/s here): 2.0x (scripts/bench-vs-torch)
+//   BM_GptPretrain_Step/8/1024/128/1   0.68-0.69 s per update (99-100 GFLOP/s, 46% of one core)
+//   BM_GptPretrain_Step/64/1024/128/2  2.89-2.94 s per update (186-189 GFLOP/s = 43-44% of the
+//                                      2-core peak; target 50%)
+//   Profile of a DT step: the GEMM kernel ~55%, its packing ~10% (mostly streaming the
+//   activations of the weight-gradient products), dropout ~5%, copies, LayerNorm and GELU the
+//   rest. The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore ~16 h of two
+//   cores here (80k updates: ~65 h); a Slurm array runs the cells side by side, each still ~16 h
+//   on two CPUs. Demos use scaled-down
 //   runs (examples/dt_pendulum.cpp: 400 updates of 8 x 256 tokens, C = 64, 2 layers).
 #include <benchmark/benchmark.h>
 
