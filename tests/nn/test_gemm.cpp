@@ -49,8 +49,8 @@ TEST_CASE("gemm matches a double reference for every layout, edge and block coun
         const float alpha = acc ? 0.5f : 1.0f;
         const bool accumulate = acc == 1;
         CAPTURE(M, N, K, layout, accumulate);
-        const Mat<float> a = (layout & 1) ? Mat<float>(random_mat(K, M, rng)) : random_mat(M, K, rng);
-        const Mat<float> b = (layout & 2) ? Mat<float>(random_mat(N, K, rng)) : random_mat(K, N, rng);
+        const Mat<float> a = (layout & 1) ? random_mat(K, M, rng) : random_mat(M, K, rng);
+        const Mat<float> b = (layout & 2) ? random_mat(N, K, rng) : random_mat(K, N, rng);
         // Destination: a block with an outer stride wider than N.
         Mat<float> big = random_mat(M + 2, N + 5, rng);
         auto dst = big.block(1, 3, M, N);

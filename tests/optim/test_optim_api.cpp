@@ -339,7 +339,8 @@ TEST_CASE("Adam/AdamW: step(lanes) splits the parameters and gives the bits of s
     prepare(a);
     prepare(b);
     prepare(c);
-    auto pa = collect_params<float>(a), pb = collect_params<float>(b), pc = collect_params<float>(c);
+    auto pa = collect_params<float>(a), pb = collect_params<float>(b);
+    auto pc = collect_params<float>(c);
     auto pick = [&](std::vector<ParamRef<float>>& ps) {
       std::vector<ParamRef<float>> list;
       for (int i : order) list.push_back(ps[static_cast<std::size_t>(i)]);

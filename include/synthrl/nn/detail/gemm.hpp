@@ -2,9 +2,10 @@
 /// @file nn/detail/gemm.hpp
 /// Matrix products that never allocate once warm:  dst = alpha * op(A) op(B)  or  dst += ...
 ///
-/// float products on AVX-512 CPUs run synthrl's own kernel (sgemm_avx512.hpp: about 1.3x
-/// Eigen's speed at the layer shapes used here); other scalars and CPUs, and calls with several
-/// OpenMP threads, run Eigen's kernel as follows.
+/// float products on AVX-512 CPUs run synthrl's own kernel (sgemm_avx512.hpp: 1.1-1.3x Eigen's
+/// speed at the layer shapes used here); other scalars and CPUs, and calls with several OpenMP
+/// threads (whose float results then differ from one thread's in rounding), run Eigen's kernel
+/// as follows. Either way an optional epilogue (gemm_epilogue.hpp) finishes each element.
 /// Eigen's `dst.noalias() = A * B` builds its GEMM packing buffers on every call: on the stack
 /// when they fit EIGEN_STACK_ALLOCATION_LIMIT (128 KB), on the heap otherwise, which happens for
 /// every layer wider than ~128 at batch 256. `GemmWorkspace` owns those buffers (they only
@@ -115,8 +116,9 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
   using RhsX = typename in::remove_all<typename RhsTraits::DirectLinearAccessType>::type;
   if (dst.rows() != a_lhs.rows() || dst.cols() != a_rhs.cols() || a_lhs.cols() != a_rhs.rows())
     fail<LogicError>("detail::gemm", "shapes dst, lhs, rhs",
-                     shape_str(dst.rows(), dst.cols()) + ", " + shape_str(a_lhs.rows(), a_lhs.cols()) +
-                         ", " + shape_str(a_rhs.rows(), a_rhs.cols()),
+                     shape_str(dst.rows(), dst.cols()) + ", " +
+                         shape_str(a_lhs.rows(), a_lhs.cols()) + ", " +
+                         shape_str(a_rhs.rows(), a_rhs.cols()),
                      "dst (m, n) = lhs (m, k) rhs (k, n)");
   if (dst.rows() == 0 || dst.cols() == 0 || a_lhs.cols() == 0) {
     if (!accumulate) dst.setZero();

@@ -98,7 +98,8 @@ struct ReluGateSum {
   // The kernel stores each column's rows in increasing order, so the sum runs in row order.
   __m512 apply16(Index i, Index j, __m512 v, __mmask16 m) const {
     v = gate.apply16(i, j, v, m);
-    if (i < g) _mm512_mask_storeu_ps(acc + j, m, _mm512_add_ps(_mm512_maskz_loadu_ps(m, acc + j), v));
+    if (i < g)
+      _mm512_mask_storeu_ps(acc + j, m, _mm512_add_ps(_mm512_maskz_loadu_ps(m, acc + j), v));
     return v;
   }
 #endif

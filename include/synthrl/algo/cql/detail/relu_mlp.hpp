@@ -13,6 +13,8 @@
 ///   Only rows [0, g) add into parameter gradients; rows [g, N) still back-propagate to dx.
 ///   That lets the CQL policy-loss rows (whose critic-parameter gradients torch discards) share
 ///   the forward GEMMs with the Q-loss rows.
+/// The products run through detail::gemm with bias + ReLU (forward) and the ReLU gate + the
+/// bias-gradient row sums (backward) done in their stores (nn/detail/gemm_epilogue.hpp).
 
 #include <concepts>
 #include <string>
@@ -206,7 +208,8 @@ class ReluMlp {
     }
     const Index nr = N - dx_row0, nc = in_features() - dx_col0;
     dx_.resize(nr, nc);
-    if (nr > 0) gemm(ws_, dx_, dz_[0].bottomRows(nr), layers_[0].weight().rightCols(nc), T(1), false);
+    if (nr > 0)
+      gemm(ws_, dx_, dz_[0].bottomRows(nr), layers_[0].weight().rightCols(nc), T(1), false);
   }
 
   std::vector<Linear<T>> layers_;
