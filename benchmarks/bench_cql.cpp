@@ -2,19 +2,21 @@
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
-// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3 (two runs,
-// load 0.7-1.4; the machine's speed drifts by up to 1.5x, see benchmarks/README.md):
-//   BM_CqlUpdate_Step/1/256        24.4-25.4 ms (39-41 updates/s)
-//   BM_CqlUpdate_Step/2/256        15.8-17.7 ms (56-63 updates/s = 3.2-3.6x the 17.6/s reference;
+// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, four runs
+// between 03:05 and 03:34 UTC; the machine's speed drifts by up to 1.5x from minute to minute
+// (see benchmarks/README.md), the best run was the quietest:
+//   BM_CqlUpdate_Step/1/256        23.3-25.4 ms (39-43 updates/s)
+//   BM_CqlUpdate_Step/2/256        13.3-17.7 ms (56-75 updates/s = 3.2-4.3x the 17.6/s reference;
 //                                  target >= 53). Same run as PyTorch with OpenBLAS (its best
-//                                  setting here, 24.4/s): 2.6x (scripts/bench-vs-torch)
+//                                  setting here, 24-28/s): 2.0-2.6x (scripts/bench-vs-torch)
 //   BM_ForwardDynamics_Step/1/256  2.10-2.19 ms (458-477/s)
-//   BM_ForwardDynamics_Step/2/256  1.29-1.42 ms (704-775/s: 100k pre-training updates in
-//                                  129-142 s; target 120 s). Same run vs PyTorch: 2.8x
+//   BM_ForwardDynamics_Step/2/256  1.08-1.67 ms (600-925/s: 100k pre-training updates in
+//                                  108-167 s; target 120 s, met only in the quiet run).
+//                                  Same run vs PyTorch: 1.9-2.8x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
-// lanes. Two lanes give 1.5x (CQL; the actor and the loss assembly stay on one lane) and 1.65x
-// (forward dynamics).
+// lanes. Two lanes give 1.5-1.75x (CQL; the actor and the loss assembly stay on one lane) and
+// 1.6-1.95x (forward dynamics).
 #include <benchmark/benchmark.h>
 
 #include <vector>

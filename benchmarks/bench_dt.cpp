@@ -12,14 +12,14 @@
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
 // Measured on a 2-core Xeon VM (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
-// native build (SYNTHRL_NATIVE); two runs at load 0.7-1.4 (speed drifts, see README.md here):
-//   BM_DtUpdate_Step/64/20/128/1    191-196 ms per update (5.1-5.2/s), 75-77 GFLOP/s
-//   BM_DtUpdate_Step/64/20/128/2    113-118 ms per update (8.5-8.8/s), 124-129 GFLOP/s: 1.7x
-//                                   from two lanes, 2.7-2.8x the 3.1/s reference; the >= 10/s
+// native build (SYNTHRL_NATIVE); four runs, 03:05-03:34 UTC (speed drifts, see README.md here):
+//   BM_DtUpdate_Step/64/20/128/1    190-196 ms per update (5.1-5.3/s), 75-77 GFLOP/s
+//   BM_DtUpdate_Step/64/20/128/2    101-118 ms per update (8.5-9.9/s), 124-141 GFLOP/s: 1.7-1.9x
+//                                   from two lanes, 2.7-3.2x the 3.1/s reference; the >= 10/s
 //                                   target is not reached. Same run as PyTorch with OpenBLAS
-//                                   (4.06/s here): 2.0x (scripts/bench-vs-torch)
+//                                   (4.1-4.7/s here): 1.9-2.0x (scripts/bench-vs-torch)
 //   BM_GptPretrain_Step/8/1024/128/1   0.68-0.69 s per update (99-100 GFLOP/s, 46% of one core)
-//   BM_GptPretrain_Step/64/1024/128/2  2.89-2.94 s per update (186-189 GFLOP/s = 43-44% of the
+//   BM_GptPretrain_Step/64/1024/128/2  2.69-2.94 s per update (186-203 GFLOP/s = 43-47% of the
 //                                      2-core peak; target 50%)
 //   Profile of a DT step: the GEMM kernel ~55%, its packing ~10% (mostly streaming the
 //   activations of the weight-gradient products), dropout ~5%, copies, LayerNorm and GELU the
