@@ -63,8 +63,8 @@ class CqlCritic {
   const Mat<T>& forward_next_obs(const Eigen::Ref<const Mat<T>>& x) {
     const Mat<T>& h = net_.forward_features(x);
     pred_.resize(h.rows(), obs_dim_);
-    detail::gemm(ws_, pred_, h, next_obs_.weight().transpose(), T(1), false);
-    pred_.rowwise() += next_obs_.bias();
+    detail::gemm(ws_, pred_, h, next_obs_.weight().transpose(), T(1), false,
+                 detail::BiasAdd<T>{next_obs_.bias().data()});
     return pred_;
   }
   /// d s'_hat: (N, S). Adds into the hidden layers' and the next-obs head's gradients.
