@@ -7,8 +7,12 @@
 /// Blocking (BLIS style) around a 12 x 32 register tile held in 24 zmm accumulators:
 ///   for each K block of kKc (pc):  for each N block of kNc (jc):
 ///     pack B[pc, jc] into 32-column panels (k-major, zero-padded on the right)
-///     for each M block of kMc rows (ic):  for each B panel (32 KB, stays in L1):
-///       for each 12-row tile:  tile = sum_k A[tile rows, k] B[k, panel]   (A read in place, L2)
+///     for each M block of kMc rows (ic), each 12-row tile and each 32-column B panel:
+///       tile = sum_k A[tile rows, k] B[k, panel]
+///     row-major A: tiles outer, panels inner (the 12 rows of A stay in L1, the B block in L2, and
+///       C is stored row group by row group, left to right: a sequential store stream, which
+///       matters when K is small and C large, e.g. 1.3-1.6x on 3840 x 128 x 512 with C not cached);
+///     column-major A: panels outer, tiles inner (the B panel stays in L1, packed A from L2).
 /// Each C element adds its products in increasing k inside a K block and adds the blocks in
 /// order, so results do not depend on M or N, nor on how callers split rows between threads.
 /// A row-major A is read where it lies (12 row pointers, prefetched a few lines ahead; the tile
@@ -195,24 +199,28 @@ void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const Vi
             for (Index r = 0; r < kMr; ++r)
               ap[k * kMr + r] = full + r < mc ? A.p[(ic + full + r) * lda + pc + k] : 0.0f;
         }
-        for (Index q = 0; q * kNr < nc; ++q) {
-          const Index w = std::min(kNr, nc - q * kNr);
+        // Tile (i, q): rows [i, i + 12) of the block, columns of B panel q.
+        const auto run = [&](Index i, Index q) {
+          const Index w = std::min(kNr, nc - q * kNr), mr = std::min(kMr, ic + mc - i);
           const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
           const float* bp = buf.b.data() + q * kc * kNr;
-          for (Index i = ic; i < ic + mc; i += kMr) {
-            const Index mr = std::min(kMr, ic + mc - i);
-            float* c = C + i * ldc + jc + q * kNr;
-            if (!row_a) {  // packed panel
-              tile<false>(kc, buf.a.data() + (i - ic) / kMr * kc * kPa, kPa, bp, c, ldc, mr, m0,
-                          m1, alpha, add, epi, i, jc + q * kNr, last);
-            } else if (mr == kMr) {
-              tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
-                         jc + q * kNr, last);
-            } else {  // bottom edge, copied above
-              tile<false>(kc, buf.edge.data(), kMr, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
-                          jc + q * kNr, last);
-            }
-          }
+          float* c = C + i * ldc + jc + q * kNr;
+          if (!row_a)  // packed panel
+            tile<false>(kc, buf.a.data() + (i - ic) / kMr * kc * kPa, kPa, bp, c, ldc, mr, m0, m1,
+                        alpha, add, epi, i, jc + q * kNr, last);
+          else if (mr == kMr)
+            tile<true>(kc, A.p + i * lda + pc, lda, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
+                       jc + q * kNr, last);
+          else  // bottom edge, copied above
+            tile<false>(kc, buf.edge.data(), kMr, bp, c, ldc, mr, m0, m1, alpha, add, epi, i,
+                        jc + q * kNr, last);
+        };
+        if (row_a) {  // row groups outer: the 12 rows stay in L1, C is stored left to right
+          for (Index i = ic; i < ic + mc; i += kMr)
+            for (Index q = 0; q * kNr < nc; ++q) run(i, q);
+        } else {  // panels outer: the B panel stays in L1, the packed A panels stream from L2
+          for (Index q = 0; q * kNr < nc; ++q)
+            for (Index i = ic; i < ic + mc; i += kMr) run(i, q);
         }
       }
     }
