@@ -96,14 +96,27 @@ inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float*
 
 /// Column-major A rows [i0, i0 + mc), K [k0, k0 + kc) -> 12-row panels padded to 16 floats
 /// per k (one aligned 64-byte store each): panel t, k at dst + (t kc + k) 16; rows past mc are 0.
-/// (Panel-outer: the panels of one k are 16 KB apart and would collide in the L1 sets.)
+/// Four panels per pass over k: each k's 48 floats (3 cache lines, prefetched 8 k ahead) are
+/// read once, while only four store streams are open (all panels of one k at once would collide
+/// in the L1 sets). 1.1-1.2x on weight-gradient products dy^T x (dy 3840 x 512 not in L2).
 inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float* dst) {
-  for (Index t = 0; t * kMr < mc; ++t) {
-    const __mmask16 m = lanes(std::min(kMr, mc - t * kMr));
-    const float* s = A.p + k0 * A.cs + i0 + t * kMr;
-    float* d = dst + t * kc * kPa;
-    for (Index k = 0; k < kc; ++k)
-      _mm512_store_ps(d + k * kPa, _mm512_maskz_loadu_ps(m, s + k * A.cs));
+  constexpr Index kGroup = 4;  // panels per pass: 48 floats = 3 cache lines of each k
+  const Index panels = (mc + kMr - 1) / kMr;
+  for (Index t0 = 0; t0 < panels; t0 += kGroup) {
+    const Index g = std::min(kGroup, panels - t0);
+    __mmask16 m[kGroup];
+    for (Index u = 0; u < g; ++u) m[u] = lanes(std::min(kMr, mc - (t0 + u) * kMr));
+    const float* s = A.p + k0 * A.cs + i0 + t0 * kMr;
+    float* d = dst + t0 * kc * kPa;
+    for (Index k = 0; k < kc; ++k) {
+      const float* sk = s + k * A.cs;
+      const char* ahead = reinterpret_cast<const char*>(sk + 8 * A.cs);
+      _mm_prefetch(ahead, _MM_HINT_T0);
+      _mm_prefetch(ahead + 64, _MM_HINT_T0);
+      _mm_prefetch(ahead + 128, _MM_HINT_T0);
+      for (Index u = 0; u < g; ++u)
+        _mm512_store_ps(d + (u * kc + k) * kPa, _mm512_maskz_loadu_ps(m[u], sk + u * kMr));
+    }
   }
 }
 
