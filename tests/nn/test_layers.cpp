@@ -104,6 +104,38 @@ TEST_CASE("Linear: bad shapes and call order throw", "[nn][linear]") {
   CHECK_THROWS_AS(Linear<double>(0, 2, rng), std::invalid_argument);
 }
 
+template <class L>
+concept BorrowsTemporaries = requires(L& l) { l.forward_borrowed(Mat<float>(1, 70)); };
+
+TEST_CASE("Linear: fused ReLUs and borrowed inputs give the bits of separate layers", "[nn][linear]") {
+  // Shapes past the small-product cutoff, so the packed kernels (and their epilogues) run.
+  Rng rng(11);
+  Linear<float> a1(70, 50, rng), a2(50, 30, rng);
+  Linear<float> b1 = a1, b2 = a2;  // same weights
+  ReLU<float> relu;
+  Mat<float> x(41, 70), dy(41, 30);
+  rng.fill_normal(x, 0.0, 1.0);
+  rng.fill_normal(dy, 0.0, 1.0);
+  const Mat<float> g = relu.forward(a1.forward(x));
+  const Mat<float> y = a2.forward(g);
+  const Mat<float> df = relu.backward(a2.backward(dy));
+  const Mat<float> dx = a1.backward(df);
+  const Mat<float>& gf = b1.forward_borrowed(x, Fuse::kRelu);
+  CHECK(gf == g);
+  CHECK((gf.array() == 0).count() > 100);  // the ReLU did cut
+  CHECK(b2.forward_borrowed(gf) == y);
+  const Mat<float> dff = b2.backward(dy, Fuse::kRelu);
+  CHECK(dff == df);
+  CHECK(b1.backward(dff) == dx);
+  CHECK(b1.weight_grad() == a1.weight_grad());
+  CHECK(b1.bias_grad() == a1.bias_grad());
+  CHECK(b2.weight_grad() == a2.weight_grad());
+  // A copy has no cached input until its own forward; temporaries cannot be borrowed.
+  Linear<float> c = b1;
+  CHECK_THROWS_AS(c.backward(dff), std::logic_error);
+  STATIC_REQUIRE_FALSE(BorrowsTemporaries<Linear<float>>);
+}
+
 TEST_CASE("ReLU, Tanh, Gelu: backward matches finite differences", "[nn][activation]") {
   ReLU<double> relu;
   check_report(gradcheck(relu, away_from_zero(6, 4, 1), fwd_of(relu), bwd_of(relu), 2));

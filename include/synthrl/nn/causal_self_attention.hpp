@@ -273,7 +273,7 @@ class CausalSelfAttention {
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
     for (Index bh = 0; bh < items; ++bh) values_item(bh, qkv, Pd, scratch_[detail::thread_index()]);
     resid_dropped_ = resid_drop_.active();
-    const Mat<T>& out = c_proj_.forward(Y_);
+    const Mat<T>& out = c_proj_.forward_borrowed(Y_);
     return resid_dropped_ ? resid_drop_.forward(out) : out;
   }
 

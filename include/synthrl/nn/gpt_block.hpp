@@ -6,7 +6,7 @@
 ///     a   = attn(ln_1(x))                      (B*T, C)   causal_self_attention.hpp
 ///     h   = x + a                              (B*T, C)   cache
 ///     f   = c_fc(ln_2(h))                      (B*T, n_inner)
-///     g   = act(f)                             relu or gelu
+///     g   = act(f)                             relu (fused into c_fc's product) or gelu
 ///     m   = dropout(c_proj(g))                 (B*T, C)   resid_pdrop
 ///     y   = h + m
 ///   backward (dy):
@@ -69,8 +69,8 @@ class GptBlock {
     check_same_shape("GptBlock::backward", "dy", dy, y_);
     const Eigen::Ref<const Mat<T>> dm =
         dropped_ ? Eigen::Ref<const Mat<T>>(drop_.backward(dy)) : dy;
-    const Mat<T>& dg = c_proj_.backward(dm);
-    const Mat<T>& df = act_ == Activation::kGelu ? gelu_.backward(dg) : relu_.backward(dg);
+    const Mat<T>& df = act_ == Activation::kGelu ? gelu_.backward(c_proj_.backward(dm))
+                                                 : c_proj_.backward(dm, Fuse::kRelu);
     dh_ = dy + ln_2_.backward(c_fc_.backward(df));
     dx_ = dh_ + ln_1_.backward(attn_.backward(dh_));
     return dx_;
@@ -114,9 +114,10 @@ class GptBlock {
     const Mat<T>& a = mask ? attn_.forward(ln_1_.forward(x), B, L, *mask)
                            : attn_.forward(ln_1_.forward(x), B, L);
     h_ = x + a;
-    const Mat<T>& f = c_fc_.forward(ln_2_.forward(h_));
-    const Mat<T>& g = act_ == Activation::kGelu ? gelu_.forward(f) : relu_.forward(f);
-    const Mat<T>& m = c_proj_.forward(g);
+    const Mat<T>& z = ln_2_.forward(h_);
+    const Mat<T>& g = act_ == Activation::kGelu ? gelu_.forward(c_fc_.forward_borrowed(z))
+                                                : c_fc_.forward_borrowed(z, Fuse::kRelu);
+    const Mat<T>& m = c_proj_.forward_borrowed(g);
     dropped_ = drop_.active();
     y_ = h_ + (dropped_ ? drop_.forward(m) : m);
     return y_;
@@ -127,7 +128,6 @@ class GptBlock {
   CausalSelfAttention<T> attn_;
   LayerNorm<T> ln_2_;
   Linear<T> c_fc_, c_proj_;
-  ReLU<T> relu_;
   Gelu<T> gelu_;
   Dropout<T> drop_;
   bool dropped_ = false;  // dropout applied in the last forward

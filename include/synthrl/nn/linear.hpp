@@ -3,11 +3,15 @@
 /// Fully connected layer, PyTorch layout (weight (out, in)).
 ///
 ///   forward:  y = x W^T + b               x: (N, in), W: (out, in), b: (1, out), y: (N, out)
-///             cache: x
+///             cache: x (a copy, or with forward_borrowed a reference to the caller's matrix)
 ///   backward: dW += dy^T x                (from y = x W^T)
 ///             db += sum_rows(dy)          (from + b)
 ///             dx  = dy W                  (overwritten)
-/// Products run through detail::gemm (Eigen's kernel with buffers kept between calls).
+/// Fused ReLUs (Fuse::kRelu), done in the products' stores with the bits of nn/activations.hpp:
+///   forward(x, kRelu):   y  = max(x W^T + b, 0)      (a ReLU after the layer)
+///   backward(dy, kRelu): dx = (dy W) * [x > 0]       (x came out of a ReLU: dx is the gradient
+///                                                     of the ReLU's input)
+/// Products run through detail::gemm (buffers kept between calls).
 
 #include <cmath>
 #include <concepts>
@@ -19,6 +23,9 @@
 #include "synthrl/nn/init.hpp"
 
 namespace synthrl {
+
+/// A ReLU fused into a Linear layer's forward (after it) or backward (before it).
+enum class Fuse { kNone, kRelu };
 
 /// y = x W^T + b with hand-written backward. Parameters "weight" (out, in) and "bias" (1, out).
 /// @tparam T floating-point scalar (`std::floating_point`).
@@ -39,27 +46,37 @@ class Linear {
     }
   }
 
-  /// x: (N, in) -> y: (N, out). Caches x.
-  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
+  /// x: (N, in) -> y: (N, out). Caches a copy of x.
+  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x, Fuse out = Fuse::kNone) {
     check_cols("Linear::forward", "x", x, W_.cols());
     x_ = x;
-    y_.resize(x.rows(), W_.rows());
-    if (has_bias_)
-      detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false, detail::BiasAdd<T>{b_.data()});
-    else
-      detail::gemm(ws_, y_, x_, W_.transpose(), T(1), false);
-    return y_;
+    in_.p = &x_;
+    return product(x_, out);
   }
+  /// As forward, but x is only referenced: it must stay alive and unchanged until backward.
+  const Mat<T>& forward_borrowed(const Mat<T>& x, Fuse out = Fuse::kNone) {
+    check_cols("Linear::forward_borrowed", "x", x, W_.cols());
+    in_.p = &x;
+    return product(x, out);
+  }
+  const Mat<T>& forward_borrowed(Mat<T>&&, Fuse = Fuse::kNone) = delete;  // would dangle
 
-  /// dy: (N, out) -> dx: (N, in). Adds into dW, db.
-  const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
+  /// dy: (N, out) -> dx: (N, in). Adds into dW, db. With Fuse::kRelu, dx = (dy W) * [x > 0].
+  const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy, Fuse in = Fuse::kNone) {
     require_forwarded("Linear::backward", y_);
+    if (in_.p == nullptr)
+      fail<LogicError>("Linear::backward", "cached input", "none (a copied layer)",
+                       "forward() on this layer first");
     check_same_shape("Linear::backward", "dy", dy, y_);
-    detail::gemm(ws_, dW_, dy.transpose(), x_, T(1), true);
+    const Mat<T>& x = *in_.p;
+    detail::gemm(ws_, dW_, dy.transpose(), x, T(1), true);
     if (has_bias_)
       for (Index i = 0; i < dy.rows(); ++i) db_ += dy.row(i);
     dx_.resize(dy.rows(), W_.cols());
-    detail::gemm(ws_, dx_, dy, W_, T(1), false);
+    if (in == Fuse::kRelu)
+      detail::gemm(ws_, dx_, dy, W_, T(1), false, detail::ReluGate<T>{x.data(), x.outerStride()});
+    else
+      detail::gemm(ws_, dx_, dy, W_, T(1), false);
     return dx_;
   }
 
@@ -97,10 +114,35 @@ class Linear {
     db_.setZero(bias ? out : 0);
   }
 
+  // y_ = x W^T + b (or its ReLU).
+  const Mat<T>& product(const Mat<T>& x, Fuse out) {
+    y_.resize(x.rows(), W_.rows());
+    if (has_bias_ && out == Fuse::kRelu)
+      detail::gemm(ws_, y_, x, W_.transpose(), T(1), false, detail::BiasRelu<T>{b_.data()});
+    else if (has_bias_)
+      detail::gemm(ws_, y_, x, W_.transpose(), T(1), false, detail::BiasAdd<T>{b_.data()});
+    else
+      detail::gemm(ws_, y_, x, W_.transpose(), T(1), false);
+    if (!has_bias_ && out == Fuse::kRelu) y_ = y_.cwiseMax(T(0));
+    return y_;
+  }
+
+  // The input of the last forward (x_ or the caller's matrix); a copied layer starts without.
+  struct InputRef {
+    const Mat<T>* p = nullptr;
+    InputRef() = default;
+    InputRef(const InputRef&) {}
+    InputRef& operator=(const InputRef&) {
+      p = nullptr;
+      return *this;
+    }
+  };
+
   bool has_bias_ = true;
   Mat<T> W_, dW_;       // (out, in)
   RowVec<T> b_, db_;    // (1, out), empty without bias
   Mat<T> x_, y_, dx_;   // (N, in), (N, out), (N, in)
+  InputRef in_;         // -> x_ or a borrowed (N, in)
   detail::GemmWorkspace<T> ws_;  // GEMM packing buffers, reused
 };
 
