@@ -1,9 +1,11 @@
 // Embedding, Dropout and TanhGaussian: gradient checks (h = 1e-6, 1e-6 relative) and contracts.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "gradcheck.hpp"
@@ -94,6 +96,47 @@ TEST_CASE("Dropout: eval is identity, train keeps 1-p with inverted scaling", "[
   CHECK(d.backward(dy) == dy);
   CHECK_THROWS_AS(Dropout<double>(1.0), std::invalid_argument);
   CHECK_THROWS_AS(Dropout<double>(-0.1), std::invalid_argument);
+}
+
+TEST_CASE("Dropout: the draw rule (32-bit halves, ceil(w/2) draws per row; causal rows)", "[nn][dropout]") {
+  const double p = 0.3;
+  const auto threshold = static_cast<std::uint64_t>(std::ceil(p * 4294967296.0));
+  // Expected mask from the Rng directly: row widths w(r), entry j from half j % 2 of draw j / 2.
+  const auto expected = [&](Index R, Index C, Index block, std::uint64_t seed) {
+    Rng r(seed);
+    Mat<double> m = Mat<double>::Zero(R, C);
+    for (Index i = 0; i < R; ++i) {
+      const Index w = block > 0 ? std::min(C, i % block + 1) : C;
+      std::uint64_t d = 0;
+      for (Index j = 0; j < w; ++j) {
+        if (j % 2 == 0) d = r.bits();
+        const std::uint64_t b = j % 2 == 0 ? (d & 0xFFFFFFFFu) : (d >> 32);
+        m(i, j) = b >= threshold ? 1.0 / (1.0 - p) : 0.0;
+      }
+    }
+    return std::pair{m, r.bits()};
+  };
+  const Mat<double> x = randn(12, 7, 3);
+  Rng a(5);
+  Dropout<double> d(p);
+  d.train(a);
+  d.forward(x);
+  const auto [m, next] = expected(12, 7, 0, 5);
+  CHECK(d.mask() == m);
+  CHECK(a.bits() == next);  // 12 rows x 4 draws, nothing more
+  // Causal: 3 blocks of 4 rows of a (12, 4) probability matrix.
+  Mat<double> att = randn(12, 4, 4).cwiseAbs();
+  Rng b(6);
+  d.train(b);
+  const Mat<double> y = d.forward_causal(att);
+  const auto [mc, next_c] = expected(12, 4, 4, 6);
+  CHECK(d.mask() == mc);
+  CHECK(b.bits() == next_c);  // rows draw 1, 1, 2, 2 per block
+  CHECK(y == att.cwiseProduct(mc));
+  CHECK(y(0, 3) == 0.0);
+  Rng c(6);
+  d.train(c);
+  CHECK_THROWS_AS(d.forward_causal(Mat<double>::Zero(10, 4)), InvalidArgument);  // not blocks of 4
 }
 
 TEST_CASE("Dropout: backward matches finite differences with a fixed mask", "[nn][dropout]") {

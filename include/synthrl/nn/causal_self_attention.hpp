@@ -8,7 +8,7 @@
 ///     S_ij = scale q_i . k_j + pad_j      for j <= i        (T, T) per (b, h)
 ///            pad_j = 0 if key_mask(b, j) = 1, else -inf (see "Masking" below)
 ///     P_i  = softmax_j<=i S_ij,  P_ij = 0 for j > i           cache: P (B*H*T, T)
-///     Pd   = attn_dropout(P)                                  cache: its mask
+///     Pd   = attn_dropout(P)   (causal form, dropout.hpp)    cache: its mask
 ///     Y_h  = Pd V_h                                           (B*T, C) heads side by side
 ///     out  = resid_dropout(c_proj(Y))                         (B*T, C)
 ///   backward (dout):
@@ -269,7 +269,7 @@ class CausalSelfAttention {
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
     for (Index bh = 0; bh < items; ++bh) scores_item(bh, qkv, mask, scratch_[detail::thread_index()]);
     att_dropped_ = attn_drop_.active();
-    const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward(att_) : att_;  // (B*H*T, T)
+    const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward_causal(att_) : att_;  // (B*H*T, T)
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
     for (Index bh = 0; bh < items; ++bh) values_item(bh, qkv, Pd, scratch_[detail::thread_index()]);
     resid_dropped_ = resid_drop_.active();

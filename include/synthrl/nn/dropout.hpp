@@ -2,19 +2,23 @@
 /// @file nn/dropout.hpp
 /// Inverted dropout (arXiv:1207.0580), PyTorch semantics.
 ///
-///   train:    m_ij = [u_ij >= p] / (1 - p), u_ij ~ U[0, 1) from the caller's Rng (row-major
-///             draw order, one 53-bit uniform per element);  y = x * m;  cache: m
+///   train:    m_ij = [u_ij >= p] / (1 - p);  y = x * m;  cache: m
 ///             dx = dy * m
 ///   eval, or p = 0:  y = x, dx = dy (no random numbers are drawn)
+/// Draws (from the caller's Rng, rows in order): a row of w entries takes ceil(w / 2) 64-bit
+/// draws; entry j uses the low (j even) or high (j odd) 32 bits b of draw j / 2, kept when
+/// b >= ceil(p 2^32) (u = b 2^-32). forward_causal is for attention probabilities, (S*T, T) in
+/// blocks of T rows that are zero above the diagonal: row i of a block draws for its first
+/// i + 1 entries only, the others are dropped (m = 0, y = 0); backward is the same.
 ///
 /// Mode: modules start in eval mode. `train(rng)` switches to training and borrows `rng`
 /// (the caller keeps it alive and checkpoints it); `eval()` switches back.
 ///
 /// Lanes (data parallelism over sequences): every tensor a model drops out is sequence-major,
-/// i.e. the same number of elements per sequence. A lane that owns sequences [b0, b0 + own) of
-/// a batch of b0 + own + after skips the b0 * (size / own) draws of the sequences before it and
-/// the after * (size / own) draws after it, so each element gets the draw it gets without lanes
-/// and every lane's Rng ends where the single-lane Rng ends.
+/// i.e. the same number of rows per sequence. A lane that owns sequences [b0, b0 + own) of
+/// a batch of b0 + own + after skips the draws of the b0 sequences before it and of the `after`
+/// sequences after it, so each element gets the draw it gets without lanes and every lane's
+/// Rng ends where the single-lane Rng ends.
 
 #include <algorithm>
 #include <cmath>
@@ -59,41 +63,9 @@ class Dropout {
   double p() const { return p_; }
 
   /// x: (N, C) -> y: (N, C).
-  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
-    if (!active()) {
-      y_ = x;
-      used_mask_ = false;
-      return y_;
-    }
-    mask_.resize(x.rows(), x.cols());
-    const Index n = mask_.size();
-    if (n % lane_.own != 0)
-      fail<InvalidArgument>("Dropout::forward", "elements", n,
-                            "a multiple of the lane's " + std::to_string(lane_.own) + " sequences");
-    const auto per = static_cast<std::uint64_t>(n / lane_.own);
-    const T scale = static_cast<T>(1.0 / (1.0 - p_));
-    // u >= p  <=>  (bits >> 11) >= ceil(p * 2^53): the uniform's 53-bit integer, no conversion.
-    const auto threshold = static_cast<std::uint64_t>(std::ceil(p_ * 9007199254740992.0));
-    if (lane_.before > 0) rng_->discard(static_cast<std::uint64_t>(lane_.before) * per);
-    y_.resize(x.rows(), x.cols());
-    T* m = mask_.data();
-    T* y = y_.data();
-    const Index cols = x.cols();
-    const bool flat = x.outerStride() == cols;
-    std::uint64_t bits[256];
-    for (Index i0 = 0; i0 < n; i0 += 256) {  // draws in bulk, mask and product in one pass
-      const Index len = std::min<Index>(256, n - i0);
-      rng_->fill_bits(bits, static_cast<std::size_t>(len));
-      for (Index j = 0; j < len; ++j) {
-        const Index i = i0 + j;
-        m[i] = (bits[j] >> 11) >= threshold ? scale : T(0);
-        y[i] = (flat ? x.data()[i] : x(i / cols, i % cols)) * m[i];
-      }
-    }
-    if (lane_.after > 0) rng_->discard(static_cast<std::uint64_t>(lane_.after) * per);
-    used_mask_ = true;
-    return y_;
-  }
+  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) { return forward_impl(x, 0); }
+  /// x: (S*T, T) attention probabilities, zero above each block's diagonal -> y: (S*T, T).
+  const Mat<T>& forward_causal(Eigen::Ref<const Mat<T>> x) { return forward_impl(x, x.cols()); }
 
   /// dy: (N, C) -> dx: (N, C).
   const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
@@ -118,6 +90,52 @@ class Dropout {
   bool used_mask() const { return used_mask_; }
 
  private:
+  // block = 0: every row has x.cols() entries; block = T: row r has min(r % T + 1, T).
+  const Mat<T>& forward_impl(Eigen::Ref<const Mat<T>> x, Index block) {
+    constexpr const char* kWhere = "Dropout::forward";
+    if (!active()) {
+      y_ = x;
+      used_mask_ = false;
+      return y_;
+    }
+    const Index R = x.rows(), C = x.cols();
+    if (R % lane_.own != 0)
+      fail<InvalidArgument>(kWhere, "rows", R,
+                            "a multiple of the lane's " + std::to_string(lane_.own) + " sequences");
+    if (block > 0 && (R / lane_.own) % block != 0)
+      fail<InvalidArgument>(kWhere, "rows per sequence", R / lane_.own,
+                            "a multiple of the causal block " + std::to_string(block));
+    const auto width = [&](Index r) { return block > 0 ? std::min(C, r % block + 1) : C; };
+    std::uint64_t per = 0;  // draws of one sequence
+    for (Index r = 0; r < R / lane_.own; ++r) per += static_cast<std::uint64_t>(width(r) + 1) / 2;
+    const T scale = static_cast<T>(1.0 / (1.0 - p_));
+    const auto threshold = static_cast<std::uint64_t>(std::ceil(p_ * 4294967296.0));  // p 2^32
+    if (lane_.before > 0) rng_->discard(static_cast<std::uint64_t>(lane_.before) * per);
+    mask_.resize(R, C);
+    y_.resize(R, C);
+    std::uint64_t bits[256];
+    for (Index r = 0; r < R; ++r) {  // draws in bulk, mask and product in one pass
+      const Index w = width(r);
+      const T* xr = x.row(r).data();
+      T* m = mask_.row(r).data();
+      T* y = y_.row(r).data();
+      for (Index j0 = 0; j0 < w; j0 += 512) {
+        const Index len = std::min<Index>(512, w - j0);
+        rng_->fill_bits(bits, static_cast<std::size_t>(len + 1) / 2);
+        for (Index j = 0; j < len; ++j) {
+          const std::uint64_t b = (bits[j >> 1] >> (32 * (j & 1))) & 0xFFFFFFFFu;
+          m[j0 + j] = b >= threshold ? scale : T(0);
+          y[j0 + j] = xr[j0 + j] * m[j0 + j];
+        }
+      }
+      std::fill(m + w, m + C, T(0));
+      std::fill(y + w, y + C, T(0));
+    }
+    if (lane_.after > 0) rng_->discard(static_cast<std::uint64_t>(lane_.after) * per);
+    used_mask_ = true;
+    return y_;
+  }
+
   double p_ = 0.0;
   Rng* rng_ = nullptr;
   SequenceLane lane_;
