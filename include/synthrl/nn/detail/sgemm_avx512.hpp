@@ -59,36 +59,63 @@ inline __mmask16 lanes(Index w) {
   return w >= 16 ? __mmask16(0xFFFF) : (w <= 0 ? __mmask16(0) : __mmask16((1u << w) - 1u));
 }
 
+/// In-register transpose of a 16 x 16 block: r[i] lane j <- r[j] lane i.
+inline void transpose16(__m512 r[16]) {
+  __m512 t[16];
+  for (int i = 0; i < 16; i += 2) {  // 2 x 2 blocks of floats
+    t[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
+    t[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
+  }
+  const auto lo = [](__m512 a, __m512 b) {
+    return _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
+  };
+  const auto hi = [](__m512 a, __m512 b) {
+    return _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
+  };
+  for (int i = 0; i < 16; i += 4) {  // 4 x 4 blocks
+    r[i] = lo(t[i], t[i + 2]);
+    r[i + 1] = hi(t[i], t[i + 2]);
+    r[i + 2] = lo(t[i + 1], t[i + 3]);
+    r[i + 3] = hi(t[i + 1], t[i + 3]);
+  }
+  for (int h = 0; h < 16; h += 8)  // 128-bit lanes, then 256-bit halves
+    for (int i = 0; i < 4; ++i) {
+      t[h + i] = _mm512_shuffle_f32x4(r[h + i], r[h + i + 4], 0x88);
+      t[h + i + 4] = _mm512_shuffle_f32x4(r[h + i], r[h + i + 4], 0xdd);
+    }
+  for (int i = 0; i < 8; ++i) {
+    r[i] = _mm512_shuffle_f32x4(t[i], t[i + 8], 0x88);
+    r[i + 8] = _mm512_shuffle_f32x4(t[i], t[i + 8], 0xdd);
+  }
+}
+
 /// B rows [k0, k0 + kc), columns [j0, j0 + nc) -> panels: panel q, row k at dst + (q kc + k) 32.
+/// Rows of B contiguous: two 16-float loads per k. Columns contiguous (B = X^T): 16 columns x
+/// 16 k are loaded along the columns and transposed in registers.
 inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float* dst) {
   for (Index q = 0; q * kNr < nc; ++q) {
     const Index jj = j0 + q * kNr, w = std::min(kNr, nc - q * kNr);
     float* d = dst + q * kc * kNr;
-    if (B.cs == 1) {  // rows of B contiguous
+    if (B.cs == 1) {
       const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
       for (Index k = 0; k < kc; ++k) {
         const float* s = B.p + (k0 + k) * B.rs + jj;
         _mm512_store_ps(d + k * kNr, _mm512_maskz_loadu_ps(m0, s));
         _mm512_store_ps(d + k * kNr + 16, _mm512_maskz_loadu_ps(m1, s + 16));
       }
-    } else if (B.cs > (Index(1) << 24)) {  // columns contiguous, too far apart for a gather
-      if (w < kNr) std::fill(d, d + kc * kNr, 0.0f);
-      for (Index j = 0; j < w; ++j) {
-        const float* s = B.p + (jj + j) * B.cs + k0;
-        for (Index k = 0; k < kc; ++k) d[k * kNr + j] = s[k];
-      }
-    } else {  // columns of B contiguous: gather 16 columns per k
-      const __m512i idx = _mm512_mullo_epi32(
-          _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
-          _mm512_set1_epi32(static_cast<int>(B.cs)));
-      const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
-      const float* s0 = B.p + jj * B.cs + k0;
-      const float* s1 = s0 + 16 * B.cs;
-      const __m512 zero = _mm512_setzero_ps();
-      for (Index k = 0; k < kc; ++k) {
-        _mm512_store_ps(d + k * kNr, _mm512_mask_i32gather_ps(zero, m0, idx, s0 + k, 4));
-        _mm512_store_ps(d + k * kNr + 16,
-                        m1 ? _mm512_mask_i32gather_ps(zero, m1, idx, s1 + k, 4) : zero);
+      continue;
+    }
+    for (Index h = 0; h < 2; ++h) {  // columns [16 h, 16 h + 16) of the panel
+      const Index wh = std::clamp<Index>(w - 16 * h, 0, 16);
+      for (Index k = 0; k < kc; k += 16) {
+        const Index kk = std::min<Index>(16, kc - k);
+        const __mmask16 mk = lanes(kk);
+        __m512 r[16];
+        for (Index j = 0; j < 16; ++j)
+          r[j] = j < wh ? _mm512_maskz_loadu_ps(mk, B.p + (jj + 16 * h + j) * B.cs + k0 + k)
+                        : _mm512_setzero_ps();
+        transpose16(r);
+        for (Index i = 0; i < kk; ++i) _mm512_store_ps(d + (k + i) * kNr + 16 * h, r[i]);
       }
     }
   }
