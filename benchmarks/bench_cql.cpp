@@ -2,21 +2,20 @@
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
-// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, four runs
-// between 03:05 and 03:34 UTC; the machine's speed drifts by up to 1.5x from minute to minute
-// (see benchmarks/README.md), the best run was the quietest:
-//   BM_CqlUpdate_Step/1/256        23.3-25.4 ms (39-43 updates/s)
-//   BM_CqlUpdate_Step/2/256        13.3-17.7 ms (56-75 updates/s = 3.2-4.3x the 17.6/s reference;
-//                                  target >= 53). Same run as PyTorch with OpenBLAS (its best
-//                                  setting here, 24-28/s): 2.0-2.6x (scripts/bench-vs-torch)
-//   BM_ForwardDynamics_Step/1/256  2.10-2.19 ms (458-477/s)
-//   BM_ForwardDynamics_Step/2/256  1.08-1.67 ms (600-925/s: 100k pre-training updates in
-//                                  108-167 s; target 120 s, met only in the quiet run).
-//                                  Same run vs PyTorch: 1.9-2.8x
+// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, two runs
+// at 05:12 and 05:14 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
+// benchmarks/README.md):
+//   BM_CqlUpdate_Step/1/256        21.8-25.5 ms (39-46 updates/s)
+//   BM_CqlUpdate_Step/2/256        13.0-13.5 ms (74-78 updates/s = 4.2-4.4x the 17.6/s reference;
+//                                  target >= 53). Same run as PyTorch with OpenBLAS: see
+//                                  scripts/bench-vs-torch and the README's table
+//   BM_ForwardDynamics_Step/1/256  1.98-2.00 ms (500-504/s)
+//   BM_ForwardDynamics_Step/2/256  1.01-1.15 ms (870-990/s: 100k pre-training updates in
+//                                  101-115 s; target 120 s). Earlier loaded runs: 1.3-1.7 ms
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
-// lanes. Two lanes give 1.5-1.75x (CQL; the actor and the loss assembly stay on one lane) and
-// 1.6-1.95x (forward dynamics).
+// lanes. Two lanes give 1.6-1.95x (CQL; the actor and the loss assembly stay on one lane) and
+// 1.7-1.95x (forward dynamics).
 #include <benchmark/benchmark.h>
 
 #include <vector>

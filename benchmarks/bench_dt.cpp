@@ -11,21 +11,23 @@
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
-// Measured on a 2-core Xeon VM (AVX-512, FMA peak 210-216 GFLOP/s per core), float, Release,
-// native build (SYNTHRL_NATIVE); four runs, 03:05-03:34 UTC (speed drifts, see README.md here):
-//   BM_DtUpdate_Step/64/20/128/1    190-196 ms per update (5.1-5.3/s), 75-77 GFLOP/s
-//   BM_DtUpdate_Step/64/20/128/2    101-118 ms per update (8.5-9.9/s), 124-141 GFLOP/s: 1.7-1.9x
-//                                   from two lanes, 2.7-3.2x the 3.1/s reference; the >= 10/s
-//                                   target is not reached. Same run as PyTorch with OpenBLAS
-//                                   (4.1-4.7/s here): 1.9-2.0x (scripts/bench-vs-torch)
-//   BM_GptPretrain_Step/8/1024/128/1   0.68-0.69 s per update (99-100 GFLOP/s, 46% of one core)
-//   BM_GptPretrain_Step/64/1024/128/2  2.69-2.94 s per update (186-203 GFLOP/s = 43-47% of the
-//                                      2-core peak; target 50%)
-//   Profile of a DT step: the GEMM kernel ~55%, its packing ~10% (mostly streaming the
-//   activations of the weight-gradient products), dropout ~5%, copies, LayerNorm and GELU the
-//   rest. The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore ~16 h of two
-//   cores here (80k updates: ~65 h); a Slurm array runs the cells side by side, each still ~16 h
-//   on two CPUs. Demos use scaled-down
+// Measured on a 2-core Xeon VM (AVX-512, FMA peak 210-215 GFLOP/s per core), float, Release,
+// native build (SYNTHRL_NATIVE); three runs, 05:06-05:15 UTC (speed drifts, see README.md here):
+//   BM_DtUpdate_Step/64/20/128/1    162-165 ms per update (6.1/s), 89-91 GFLOP/s
+//   BM_DtUpdate_Step/64/20/128/2    88-101 ms per update (9.9-11.4/s), 145-167 GFLOP/s: 1.6-1.9x
+//                                   from two lanes, 3.2-3.7x the 3.1/s reference (target >= 10/s:
+//                                   met in the two quiet runs, 9.9/s in the loaded one). The two
+//                                   lanes of this VM are not equally fast from minute to minute
+//                                   (two single-lane processes side by side: 84 and 114 ms), and
+//                                   a step waits for the slower lane.
+//   BM_GptPretrain_Step/8/1024/128/1   0.59-0.67 s per update (102-116 GFLOP/s, 48-54% of one core)
+//   BM_GptPretrain_Step/64/1024/128/2  2.38-2.39 s per update (228-230 GFLOP/s = 53-54% of the
+//                                      2-core peak; target 50%); 2.9-3.0 s in a loaded hour
+//   Profile of a 1-thread DT step: matrix products ~79% (109 GFLOP/s = 51% of peak in place:
+//   operands come from memory, the kernel alone reaches 87-90%), dropout ~5%, LayerNorm ~4%,
+//   the rest bias sums, residual adds and the optimiser. The paper's pre-training (20k updates
+//   of 64 x 1024 tokens) is therefore ~13 h of two cores here (80k updates: ~53 h); a Slurm
+//   array runs the cells side by side, each still ~13 h on two CPUs. Demos use scaled-down
 //   runs (examples/dt_pendulum.cpp: 400 updates of 8 x 256 tokens, C = 64, 2 layers).
 #include <benchmark/benchmark.h>
 

@@ -16,7 +16,7 @@
 // GFLOPs_cpu for one thread; thread scaling needs an otherwise idle machine (wall time).
 // Threads only take effect when built with OpenMP (synthrl::openmp). One-thread float products
 // on AVX-512 builds run synthrl's kernel (nn/detail/sgemm_avx512.hpp), OpenMP ones Eigen's.
-// Measured (2-core Xeon VM, native build): Linear 256x256 batch 256 132 GFLOP/s = 61-64% of one
+// Measured (2-core Xeon VM, native build): Linear 256x256 batch 256 140-142 GFLOP/s = 66% of one
 // core's FMA peak (target >= 55%); the kernel alone on cache-resident tiles reaches 87-90%.
 // Run: bench_nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
