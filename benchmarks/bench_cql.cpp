@@ -7,11 +7,12 @@
 // benchmarks/README.md):
 //   BM_CqlUpdate_Step/1/256        21.8-25.5 ms (39-46 updates/s)
 //   BM_CqlUpdate_Step/2/256        13.0-13.5 ms (74-78 updates/s = 4.2-4.4x the 17.6/s reference;
-//                                  target >= 53). Same run as PyTorch with OpenBLAS: see
-//                                  scripts/bench-vs-torch and the README's table
+//                                  target >= 53). Same run as PyTorch with OpenBLAS
+//                                  (scripts/bench-vs-torch, 05:30): 78 vs 27.2/s = 2.9x
 //   BM_ForwardDynamics_Step/1/256  1.98-2.00 ms (500-504/s)
 //   BM_ForwardDynamics_Step/2/256  1.01-1.15 ms (870-990/s: 100k pre-training updates in
-//                                  101-115 s; target 120 s). Earlier loaded runs: 1.3-1.7 ms
+//                                  101-115 s; target 120 s). Earlier loaded runs: 1.3-1.7 ms.
+//                                  Same run as PyTorch with OpenBLAS: 957 vs 282/s = 3.4x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
 // lanes. Two lanes give 1.6-1.95x (CQL; the actor and the loss assembly stay on one lane) and

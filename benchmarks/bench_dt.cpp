@@ -19,7 +19,8 @@
 //                                   met in the two quiet runs, 9.9/s in the loaded one). The two
 //                                   lanes of this VM are not equally fast from minute to minute
 //                                   (two single-lane processes side by side: 84 and 114 ms), and
-//                                   a step waits for the slower lane.
+//                                   a step waits for the slower lane. Same run as PyTorch with
+//                                   OpenBLAS (scripts/bench-vs-torch, 05:30): 12.0 vs 5.0/s = 2.4x
 //   BM_GptPretrain_Step/8/1024/128/1   0.59-0.67 s per update (102-116 GFLOP/s, 48-54% of one core)
 //   BM_GptPretrain_Step/64/1024/128/2  2.38-2.39 s per update (228-230 GFLOP/s = 53-54% of the
 //                                      2-core peak; target 50%); 2.9-3.0 s in a loaded hour
