@@ -15,7 +15,8 @@
 //                                  Same run as PyTorch with OpenBLAS: 957 vs 282/s = 3.4x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
-// lanes. Two lanes give 1.6-1.95x (CQL; the actor and the loss assembly stay on one lane) and
+// lanes, the actor at s' beside the actor at s. Two lanes give 1.6-1.95x (CQL; the actor backward
+// and the loss assembly stay on one lane) and
 // 1.7-1.95x (forward dynamics).
 #include <benchmark/benchmark.h>
 

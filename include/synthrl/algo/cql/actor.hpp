@@ -63,19 +63,26 @@ class CqlActor {
   /// K samples per state without gradient: eps (K*N, A) with row k*N + i for state i ->
   /// action (K*N, A), logp (K*N).
   void sample_repeat(const Eigen::Ref<const Mat<T>>& eps, Mat<T>& action, Vec<T>& logp) {
-    const Index N = mean_.rows();
-    require(N > 0 && eps.rows() % N == 0 && eps.cols() == act_dim_,
-            "CqlActor::sample_repeat", "eps shape", shape_str(eps.rows(), eps.cols()),
-            "(K*" + std::to_string(N) + ", " + std::to_string(act_dim_) + ")");
-    const Index K = eps.rows() / N;
-    rep_mean_.resize(K * N, act_dim_);
-    rep_log_std_.resize(K * N, act_dim_);
-    for (Index k = 0; k < K; ++k) {
-      rep_mean_.middleRows(k * N, N) = mean_;
-      rep_log_std_.middleRows(k * N, N) = log_std_;
-    }
-    action = tg_nograd_.forward(rep_mean_, rep_log_std_, eps);
-    logp = tg_nograd_.log_prob();
+    repeat(mean_, log_std_, eps, rep_mean_, rep_log_std_, tg_nograd_, action, logp);
+  }
+
+  /// Buffers of a pass that leaves this actor's caches alone (one per concurrent pass).
+  struct Detached {
+    detail::GemmWorkspace<T> ws;
+    Mat<T> y, work[2], mean, raw, log_std, rep_mean, rep_log_std;  // as the actor's own
+    TanhGaussian<T> tg;
+  };
+  /// No-gradient pass at obs (N, S) into `d` (the s' pass of an update): same values as
+  /// forward(obs), but it reads only the weights, so it may run on another thread while
+  /// forward/sample/backward run here.
+  void forward_detached(const Eigen::Ref<const Mat<T>>& obs, Detached& d) const {
+    net_.predict(obs, d.y, d.work, d.ws);
+    split(d.y, d.mean, d.raw, d.log_std);
+  }
+  /// sample_repeat from a detached pass.
+  void sample_repeat(Detached& d, const Eigen::Ref<const Mat<T>>& eps, Mat<T>& action,
+                     Vec<T>& logp) const {
+    repeat(d.mean, d.log_std, eps, d.rep_mean, d.rep_log_std, d.tg, action, logp);
   }
 
   /// Gradients of the last sample(): da (N, A), dlogp (N). Adds into every parameter.
@@ -114,11 +121,29 @@ class CqlActor {
   const Mat<T>& log_std() const { return log_std_; }
 
  private:
-  void split(const Mat<T>& y) {
+  void split(const Mat<T>& y) { split(y, mean_, raw_, log_std_); }
+  void split(const Mat<T>& y, Mat<T>& mean, Mat<T>& raw, Mat<T>& log_std) const {
     const Index A = act_dim_;
-    mean_ = y.leftCols(A);
-    raw_ = y.rightCols(A);
-    log_std_ = (raw_.array() * mult_(0) + offset_(0)).matrix();
+    mean = y.leftCols(A);
+    raw = y.rightCols(A);
+    log_std = (raw.array() * mult_(0) + offset_(0)).matrix();
+  }
+  void repeat(const Mat<T>& mean, const Mat<T>& log_std, const Eigen::Ref<const Mat<T>>& eps,
+              Mat<T>& rep_mean, Mat<T>& rep_log_std, TanhGaussian<T>& tg, Mat<T>& action,
+              Vec<T>& logp) const {
+    const Index N = mean.rows();
+    require(N > 0 && eps.rows() % N == 0 && eps.cols() == act_dim_,
+            "CqlActor::sample_repeat", "eps shape", shape_str(eps.rows(), eps.cols()),
+            "(K*" + std::to_string(N) + ", " + std::to_string(act_dim_) + ")");
+    const Index K = eps.rows() / N;
+    rep_mean.resize(K * N, act_dim_);
+    rep_log_std.resize(K * N, act_dim_);
+    for (Index k = 0; k < K; ++k) {
+      rep_mean.middleRows(k * N, N) = mean;
+      rep_log_std.middleRows(k * N, N) = log_std;
+    }
+    action = tg.forward(rep_mean, rep_log_std, eps);
+    logp = tg.log_prob();
   }
 
   Index obs_dim_ = 0, act_dim_ = 0;

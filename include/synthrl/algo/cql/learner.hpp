@@ -172,15 +172,23 @@ class CqlLearner {
     const Index R = grad_rows + B;
     CqlStats st;
 
-    // Actor at s' (no gradient): a' for the target and the n pi(.|s') CQL actions.
-    actor_.forward(b.next_obs);
-    actor_.sample_repeat(nz.eps_next, next_act_, next_logp_);
-    actor_.sample_repeat(nz.eps_nxt, nxt_act_, nxt_logp_);
-    // Actor at s (cached for backward): a~ with gradient, then the n pi(.|s) CQL actions.
-    actor_.forward(b.obs);
-    const Mat<T>& a_new = actor_.sample(nz.eps_pi);
+    // Actor at s (cached for backward): a~ with gradient, then the n pi(.|s) CQL actions; on
+    // the other lane the actor at s' (no gradient, own buffers): a' for the target and the n
+    // pi(.|s') CQL actions.
+    const Mat<T>* a_new_p = nullptr;
+    lanes_.run(
+        [&] {
+          actor_.forward(b.obs);
+          a_new_p = &actor_.sample(nz.eps_pi);
+          actor_.sample_repeat(nz.eps_cur, cur_act_, cur_logp_);
+        },
+        [&] {
+          actor_.forward_detached(b.next_obs, next_pass_);
+          actor_.sample_repeat(next_pass_, nz.eps_next, next_act_, next_logp_);
+          actor_.sample_repeat(next_pass_, nz.eps_nxt, nxt_act_, nxt_logp_);
+        });
+    const Mat<T>& a_new = *a_new_p;
     const Vec<T>& logp = actor_.log_prob();
-    actor_.sample_repeat(nz.eps_cur, cur_act_, cur_logp_);
 
     // Step 2: alpha.
     const T log_alpha = log_alpha_.value(0);
@@ -366,6 +374,7 @@ class CqlLearner {
 
   Mat<T> next_act_, nxt_act_, cur_act_;  // (B, A), (nB, A), (nB, A)
   Vec<T> next_logp_, nxt_logp_, cur_logp_;
+  typename CqlActor<T>::Detached next_pass_;  // the actor at s' (second lane)
   Mat<T> X_;                             // (R, S + A)
   Mat<T> Xt_;                            // (B, S + A)
   Vec<T> log_density_;                   // (3n B)

@@ -82,6 +82,12 @@ class ReluMlp {
   /// Forward without touching the caches (target networks, evaluation): y = f(x).
   /// `work` holds two (N, H) scratch buffers.
   void predict(const Eigen::Ref<const Mat<T>>& x, Mat<T>& y, Mat<T> (&work)[2]) const {
+    predict(x, y, work, ws_);
+  }
+  /// Same, with the caller's packing buffers: touches nothing of this network, so it may run on
+  /// one thread while another runs forward/backward.
+  void predict(const Eigen::Ref<const Mat<T>>& x, Mat<T>& y, Mat<T> (&work)[2],
+               GemmWorkspace<T>& ws) const {
     check_cols("ReluMlp::predict", "x", x, in_features());
     const Mat<T>* h = nullptr;
     for (std::size_t k = 0; k + 1 < layers_.size(); ++k) {
@@ -89,8 +95,8 @@ class ReluMlp {
       Mat<T>& out = work[k % 2];
       out.resize(x.rows(), L.out_features());
       const BiasRelu<T> bias_relu{L.bias().data()};
-      if (h == nullptr) gemm(ws_, out, x, L.weight().transpose(), T(1), false, bias_relu);
-      else gemm(ws_, out, *h, L.weight().transpose(), T(1), false, bias_relu);
+      if (h == nullptr) gemm(ws, out, x, L.weight().transpose(), T(1), false, bias_relu);
+      else gemm(ws, out, *h, L.weight().transpose(), T(1), false, bias_relu);
       h = &out;
     }
     const Linear<T>& L = layers_.back();
