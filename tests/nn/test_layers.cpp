@@ -130,6 +130,10 @@ TEST_CASE("Linear: fused ReLUs and borrowed inputs give the bits of separate lay
   CHECK(b1.weight_grad() == a1.weight_grad());
   CHECK(b1.bias_grad() == a1.bias_grad());
   CHECK(b2.weight_grad() == a2.weight_grad());
+  // Without a bias the ReLU runs after the product.
+  Linear<float> n1(70, 50, rng, false), n2 = n1;
+  const Mat<float> gn = relu.forward(n1.forward(x));
+  CHECK(n2.forward_borrowed(x, Fuse::kRelu) == gn);
   // A copy has no cached input until its own forward; temporaries cannot be borrowed.
   Linear<float> c = b1;
   CHECK_THROWS_AS(c.backward(dff), std::logic_error);
