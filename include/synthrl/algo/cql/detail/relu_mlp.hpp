@@ -151,8 +151,8 @@ class ReluMlp {
     require_forwarded("ReluMlp::backward_through", x_);
     check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
     check_cols("ReluMlp::backward_through", "W", W, feature_dim());
-    require(grad_rows >= 0 && grad_rows <= x_.rows(), "ReluMlp::backward", "grad_rows",
-            grad_rows, "in [0, N]");
+    require(grad_rows >= 0 && grad_rows <= x_.rows(), "ReluMlp::backward_through", "grad_rows",
+            grad_rows, "in [0, N]");  // before the product adds into the bias gradient
     const Mat<T>& hL = h_.back();
     Mat<T>& dz = dz_.back();
     dz.resize(hL.rows(), hL.cols());
