@@ -41,7 +41,8 @@ TEST_CASE("gemm matches a double reference for every layout, edge and block coun
   // (M, N, K): below/at/above the 12-row and 32-column tiles, K and N and M blocks (256, 512, 480).
   const Index shapes[][3] = {{1, 40, 30},  {13, 1, 30},  {5, 7, 9},     {12, 32, 17},
                              {13, 33, 23}, {25, 70, 64}, {256, 256, 256}, {100, 513, 300},
-                             {481, 40, 600}, {37, 1030, 20}, {2816, 23, 6}};
+                             {481, 40, 600}, {37, 1030, 20}, {2816, 23, 6},
+                             {256, 23, 2560}, {256, 6, 256}, {300, 17, 700}};  // narrow C
   for (const auto& s : shapes) {
     const Index M = s[0], N = s[1], K = s[2];
     for (int layout = 0; layout < 4; ++layout) {
@@ -106,6 +107,27 @@ TEST_CASE("gemm result does not depend on how rows are split between calls", "[g
                           false);
   }
   CHECK(whole == parts);
+}
+
+TEST_CASE("a narrow product (computed through its transpose) equals the direct product", "[gemm]") {
+  // C (M, N < 32) as C^T = B^T A^T must give the bits of the same columns of a product wide
+  // enough (N = 32) to run directly: the same products, added in the same k order.
+  synthrl::Rng rng(13);
+  synthrl::detail::GemmWorkspace<float> ws;
+  for (const Index N : {6, 17, 23}) {
+    for (const Index K : {256, 700, 2560}) {
+      for (int acc = 0; acc < 2; ++acc) {
+        const Index M = 256, W = 32;
+        CAPTURE(N, K, acc);
+        const Mat<float> at = random_mat(K, M, rng), bw = random_mat(K, W, rng);  // A = at^T
+        const Mat<float> c0 = random_mat(M, W, rng);
+        Mat<float> wide = c0, narrow = c0.leftCols(N);
+        synthrl::detail::gemm(ws, wide, at.transpose(), bw, 0.5f, acc == 1);
+        synthrl::detail::gemm(ws, narrow, at.transpose(), bw.leftCols(N), 0.5f, acc == 1);
+        CHECK(narrow == wide.leftCols(N));
+      }
+    }
+  }
 }
 
 TEST_CASE("gemm rejects operands whose shapes do not chain", "[gemm]") {

@@ -45,30 +45,29 @@ class TanhGaussian {
     check_same_shape("TanhGaussian::forward", "eps", eps, mean);
     const Index N = mean.rows(), A = mean.cols();
     eps_ = eps;
-    std_.resize(N, A);
-    pass_.resize(N, A);
     a_.resize(N, A);
     logp_.resize(N);
     const T half_log_2pi = static_cast<T>(0.5 * std::log(2.0 * std::numbers::pi));
     const T log2 = static_cast<T>(std::numbers::ln2);
+    // Element-wise in Eigen's vectorised exp/tanh/log1p; term(i, j) is row i's j-th summand.
+    const auto ls = log_std.array();
+    if (clamp_) {
+      pass_ = ((ls >= lo_) && (ls <= hi_)).template cast<T>();
+      term_ = ls.max(lo_).min(hi_);
+    } else {
+      pass_.setOnes(N, A);
+      term_ = ls;
+    }
+    std_ = term_.array().exp();
+    x_ = mean.array() + std_.array() * eps_.array();
+    a_ = x_.array().tanh();
+    // softplus(-2x) = max(-2x, 0) + log1p(exp(-|2x|))
+    sp_ = (T(-2) * x_.array()).max(T(0)) + (T(-2) * x_.array().abs()).exp().log1p();
+    term_ = -T(0.5) * eps_.array().square() - term_.array() - half_log_2pi -
+            T(2) * (log2 - x_.array() - sp_.array());
     for (Index i = 0; i < N; ++i) {
       T lp = 0;
-      for (Index j = 0; j < A; ++j) {
-        T l = log_std(i, j);
-        T pass = T(1);
-        if (clamp_ && (l < lo_ || l > hi_)) {
-          l = l < lo_ ? lo_ : hi_;
-          pass = T(0);
-        }
-        const T s = std::exp(l);
-        const T e = eps(i, j);
-        const T x = mean(i, j) + s * e;
-        std_(i, j) = s;
-        pass_(i, j) = pass;
-        a_(i, j) = std::tanh(x);
-        const T corr = T(2) * (log2 - x - softplus(T(-2) * x));
-        lp += -T(0.5) * e * e - l - half_log_2pi - corr;
-      }
+      for (Index j = 0; j < A; ++j) lp += term_(i, j);
       logp_(i) = lp;
     }
     return a_;
@@ -89,13 +88,13 @@ class TanhGaussian {
     const Index N = a_.rows(), A = a_.cols();
     dmean_.resize(N, A);
     dlog_std_.resize(N, A);
-    for (Index i = 0; i < N; ++i)
-      for (Index j = 0; j < A; ++j) {
-        const T a = a_(i, j);
-        const T dx = da(i, j) * (T(1) - a * a) + dlogp(i) * T(2) * a;
-        dmean_(i, j) = dx;
-        dlog_std_(i, j) = (dx * std_(i, j) * eps_(i, j) - dlogp(i)) * pass_(i, j);
-      }
+    for (Index i = 0; i < N; ++i) {
+      const auto a = a_.row(i).array();
+      const T g = dlogp(i);
+      dmean_.row(i) = da.row(i).array() * (T(1) - a * a) + g * T(2) * a;
+      dlog_std_.row(i) = (dmean_.row(i).array() * std_.row(i).array() * eps_.row(i).array() - g) *
+                         pass_.row(i).array();
+    }
   }
 
   const Mat<T>& mean_grad() const { return dmean_; }
@@ -108,6 +107,7 @@ class TanhGaussian {
   bool clamp_ = true;
   T lo_, hi_;
   Mat<T> eps_, std_, pass_, a_;  // (N, A)
+  Mat<T> x_, sp_, term_;         // (N, A) forward scratch
   Vec<T> logp_;                  // (N)
   Mat<T> dmean_, dlog_std_;      // (N, A)
 };

@@ -149,21 +149,77 @@ class CqlLearner {
 
   /// One full update (section 6.1 steps 1-8). Throws NumericalError on a non-finite loss
   /// *before* any parameter changes.
+  /// The actor's backward pass and its optimiser steps (alpha, policy) run on one lane while the
+  /// Q step and the soft target update run on the other: the three optimisers own disjoint
+  /// parameters, so the result is that of compute_gradients() then apply_gradients().
   CqlStats update(const CqlBatch<T>& batch, const CqlNoise<T>& noise) {
-    CqlStats st = compute_gradients(batch, noise);
+    CqlStats st = critic_pass(batch, noise);
     if (!st.finite())
       fail<NumericalError>("CqlLearner::update",
                            "non-finite loss (alpha " + std::to_string(st.alpha_loss) +
                                ", policy " + std::to_string(st.policy_loss) + ", Q " +
                                std::to_string(st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2) +
                                "); parameters left unchanged");
-    apply_gradients();
+    const detail::EigenSingleThread single;
+    lanes_.run(
+        [&] {
+          actor_backward();
+          step_actor_and_alpha();
+        },
+        [&] {
+          q_optimizer().step();
+          soft_update_target(0);
+          soft_update_target(1);
+        });
     return st;
   }
 
   /// Steps 1-7: every loss and gradient, no parameter change. Gradients are left in the
   /// networks (critics: L_Q only; actor: L_pi; log_alpha: L_alpha).
   CqlStats compute_gradients(const CqlBatch<T>& b, const CqlNoise<T>& nz) {
+    CqlStats st = critic_pass(b, nz);
+    const detail::EigenSingleThread single;
+    actor_backward();
+    return st;
+  }
+
+  /// Step 8: alpha, policy and Q optimiser steps, then the soft target update.
+  void apply_gradients() {
+    step_actor_and_alpha();
+    q_optimizer().step(lanes_);  // critic 1 and critic 2 halves on the two lanes
+    soft_update_targets();
+  }
+
+  /// target <- (1 - tau) target + tau critic, for every parameter.
+  void soft_update_targets() {
+    lanes_.run([&] { soft_update_target(0); }, [&] { soft_update_target(1); });
+  }
+
+  /// Deterministic action tanh(mean) for obs (N, S) -> (N, A).
+  void act(const Eigen::Ref<const Mat<T>>& obs, Mat<T>& action) const {
+    actor_.act_deterministic(obs, action);
+  }
+
+  /// Visits every module of the agent by checkpoint name.
+  template <class F>
+  void visit_modules(F&& f) {
+    f("qf1", critic_[0]);
+    f("qf2", critic_[1]);
+    f("target_qf1", target_[0]);
+    f("target_qf2", target_[1]);
+    f("policy", actor_);
+    f("log_alpha", log_alpha_);
+  }
+  template <class F>
+  void visit_optimizers(F&& f) {
+    f("alpha_opt", alpha_optimizer());
+    f("policy_opt", policy_optimizer());
+    f("qf_opt", q_optimizer());
+  }
+
+ private:
+  // Steps 1-7 but the actor's backward pass: losses, critic and alpha gradients.
+  CqlStats critic_pass(const CqlBatch<T>& b, const CqlNoise<T>& nz) {
     const Index B = cfg_.batch, S = cfg_.obs_dim, A = cfg_.act_dim, n = cfg_.cql_n_actions;
     check_inputs(b, nz);
     const detail::EigenSingleThread single;  // the lanes are the parallelism
@@ -203,6 +259,7 @@ class CqlLearner {
       alpha = static_cast<T>(cfg_.fixed_alpha);
       log_alpha_.grad(0) = T(0);
     }
+    alpha_ = alpha;
     st.alpha = static_cast<double>(alpha);
     st.log_pi = mean_logp;
 
@@ -276,56 +333,29 @@ class CqlLearner {
     st.cql1 = cql_loss_[0];
     st.cql2 = cql_loss_[1];
     st.q1_data = static_cast<double>(q1.topRows(B).mean());
-
-    // Actor backward: dL_pi/da~ = -(1/B) sum_i sel_i dQ_i/da;  dL_pi/dlog pi = alpha / B.
-    da_ = critic_[0].action_grad() + critic_[1].action_grad();
-    dlogp_.setConstant(B, alpha / static_cast<T>(B));
-    actor_.zero_grad();
-    actor_.backward(da_, dlogp_);
     return st;
   }
 
-  /// Step 8: alpha, policy and Q optimiser steps, then the soft target update.
-  void apply_gradients() {
+  // Actor backward: dL_pi/da~ = -(1/B) sum_i sel_i dQ_i/da;  dL_pi/dlog pi = alpha / B.
+  void actor_backward() {
+    da_ = critic_[0].action_grad() + critic_[1].action_grad();
+    dlogp_.setConstant(cfg_.batch, alpha_ / static_cast<T>(cfg_.batch));
+    actor_.zero_grad();
+    actor_.backward(da_, dlogp_);
+  }
+
+  void step_actor_and_alpha() {
     if (cfg_.automatic_entropy) alpha_optimizer().step();
     policy_optimizer().step();
-    q_optimizer().step(lanes_);  // critic 1 and critic 2 halves on the two lanes
-    soft_update_targets();
   }
 
-  /// target <- (1 - tau) target + tau critic, for every parameter.
-  void soft_update_targets() {
-    const T tau = static_cast<T>(cfg_.soft_target_tau), keep = static_cast<T>(1.0 - cfg_.soft_target_tau);
-    auto one = [&](int i) {
-      for (std::size_t k = 0; k < qref_[i].size(); ++k)
-        tref_[i][k].flat_value() = keep * tref_[i][k].flat_value() + tau * qref_[i][k].flat_value();
-    };
-    lanes_.run([&] { one(0); }, [&] { one(1); });
+  void soft_update_target(int i) {
+    const T tau = static_cast<T>(cfg_.soft_target_tau);
+    const T keep = static_cast<T>(1.0 - cfg_.soft_target_tau);
+    for (std::size_t k = 0; k < qref_[i].size(); ++k)
+      tref_[i][k].flat_value() = keep * tref_[i][k].flat_value() + tau * qref_[i][k].flat_value();
   }
 
-  /// Deterministic action tanh(mean) for obs (N, S) -> (N, A).
-  void act(const Eigen::Ref<const Mat<T>>& obs, Mat<T>& action) const {
-    actor_.act_deterministic(obs, action);
-  }
-
-  /// Visits every module of the agent by checkpoint name.
-  template <class F>
-  void visit_modules(F&& f) {
-    f("qf1", critic_[0]);
-    f("qf2", critic_[1]);
-    f("target_qf1", target_[0]);
-    f("target_qf2", target_[1]);
-    f("policy", actor_);
-    f("log_alpha", log_alpha_);
-  }
-  template <class F>
-  void visit_optimizers(F&& f) {
-    f("alpha_opt", alpha_optimizer());
-    f("policy_opt", policy_optimizer());
-    f("qf_opt", q_optimizer());
-  }
-
- private:
   void build_optimisers() {
     AdamConfig a;
     a.lr = cfg_.alpha_lr;
@@ -384,6 +414,7 @@ class CqlLearner {
   double td_loss_[2] = {0, 0}, cql_loss_[2] = {0, 0};
   Mat<T> da_;                            // (B, A)
   Vec<T> dlogp_;                         // (B)
+  T alpha_ = 0;                          // alpha of the current update
 };
 
 }  // namespace synthrl

@@ -29,6 +29,7 @@
 #include <algorithm>
 
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/gemm_epilogue.hpp"
 
 namespace synthrl::detail::sgemm {
 
@@ -46,6 +47,7 @@ struct Buffers {
   Vec<float> b;     // (kc, nc) as 32-column panels
   Vec<float> a;     // (mc, kc) of a column-major A as 12-row panels (16 floats per k)
   Vec<float> edge;  // (kKc, kMr) bottom-edge tile of a row-major A
+  Vec<float> ct;    // (N, M) transposed C of a narrow product
   void reserve(Index kc, Index nc, Index mc) {
     const Index nb = kc * ((nc + kNr - 1) / kNr) * kNr, na = kc * ((mc + kMr - 1) / kMr) * kPa;
     if (b.size() < nb) b.resize(nb);
@@ -215,10 +217,43 @@ inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c,
   }
 }
 
+/// Whether a C of N < kNr columns is better computed as its transpose C^T = B^T A^T: its N
+/// rows fill ceil(N / 12) 12-row tiles instead of wasting 32 - N lanes of every panel, and the
+/// FMAs saved (M K (32 - 12 ceil(N / 12)) / 32) outweigh the two transposing passes (2 M N).
+inline bool narrow_transposed(Index M, Index N, Index K) {
+  const Index rows = (N + kMr - 1) / kMr * kMr;
+  return N < kNr && M > N && K * (kNr - rows) > 2 * kNr * N;
+}
+
+template <class Epi>
+void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
+          const View& B, float alpha, bool accumulate, const Epi& epi);
+
+/// C (M, N) = alpha A B (+ C) through its transpose in buf.ct: the same products in the same k
+/// order, so the same bits as the direct product.
+inline void gemm_transposed(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K,
+                            const View& A, const View& B, float alpha, bool accumulate) {
+  if (buf.ct.size() < M * N) buf.ct.resize(M * N);
+  float* ct = buf.ct.data();  // (N, M)
+  if (accumulate)
+    for (Index i = 0; i < M; ++i)
+      for (Index j = 0; j < N; ++j) ct[j * M + i] = C[i * ldc + j];
+  gemm(buf, ct, M, N, M, K, View{B.p, B.cs, B.rs}, View{A.p, A.cs, A.rs}, alpha, accumulate,
+       NoEpilogue{});
+  for (Index i = 0; i < M; ++i)
+    for (Index j = 0; j < N; ++j) C[i * ldc + j] = ct[j * M + i];
+}
+
 /// C (M, N; row stride ldc) = epi(alpha A B (+ C when accumulate)). K >= 1.
 template <class Epi>
 void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
           const View& B, float alpha, bool accumulate, const Epi& epi) {
+  if constexpr (!Epi::kActive) {
+    if (narrow_transposed(M, N, K)) {
+      gemm_transposed(buf, C, ldc, M, N, K, A, B, alpha, accumulate);
+      return;
+    }
+  }
   const bool row_a = A.cs == 1;
   const Index lda = row_a ? A.rs : A.cs;
   for (Index pc = 0; pc < K; pc += kKc) {

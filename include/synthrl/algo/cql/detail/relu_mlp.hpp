@@ -15,7 +15,11 @@
 ///   the forward GEMMs with the Q-loss rows.
 /// The products run through detail::gemm with bias + ReLU (forward) and the ReLU gate + the
 /// bias-gradient row sums (backward) done in their stores (nn/detail/gemm_epilogue.hpp).
+/// Both passes walk the rows in blocks of kBlockRows through every layer, so a block's
+/// activations and gradients stay in the core's cache between layers (a critic's 2816 x 256
+/// activations do not); each element is computed as in one product over all rows.
 
+#include <algorithm>
 #include <concepts>
 #include <string>
 #include <vector>
@@ -32,6 +36,11 @@ namespace synthrl::detail {
 template <std::floating_point T>
 class ReluMlp {
  public:
+  /// Rows per block of the forward and backward passes (256 x 256 floats = 256 KB per buffer);
+  /// a multiple of the GEMM's K block, so the weight gradients add exactly as in one product
+  /// over all rows.
+  static constexpr Index kBlockRows = 256;
+
   ReluMlp() = default;
   /// in -> hidden... (ReLU) -> out; PyTorch default init for every layer.
   ReluMlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng) {
@@ -44,7 +53,7 @@ class ReluMlp {
     }
     layers_.emplace_back(prev, out, rng);
     h_.resize(hidden.size());
-    dz_.resize(hidden.size());
+    dzb_.resize(hidden.size());
   }
 
   Index in_features() const { return layers_.front().in_features(); }
@@ -57,25 +66,19 @@ class ReluMlp {
 
   /// Hidden layers only: x (N, in) -> features h_L (N, H_L). Caches for backward_features.
   const Mat<T>& forward_features(const Eigen::Ref<const Mat<T>>& x) {
-    check_cols("ReluMlp::forward", "x", x, in_features());
-    x_ = x;
-    const Mat<T>* h = &x_;
-    for (std::size_t k = 0; k < h_.size(); ++k) {
-      Linear<T>& L = layers_[k];
-      h_[k].resize(h->rows(), L.out_features());
-      gemm(ws_, h_[k], *h, L.weight().transpose(), T(1), false, BiasRelu<T>{L.bias().data()});
-      h = &h_[k];
-    }
-    return *h;
+    forward_blocks(x, [](Index, Index) {});
+    return h_.back();
   }
 
   /// x (N, in) -> y (N, out). Caches for backward.
   const Mat<T>& forward(const Eigen::Ref<const Mat<T>>& x) {
-    const Mat<T>& h = forward_features(x);
-    Linear<T>& L = layers_.back();
-    y_.resize(h.rows(), L.out_features());
-    y_.noalias() = h * L.weight().transpose();
-    y_.rowwise() += L.bias();
+    const Linear<T>& L = layers_.back();
+    y_.resize(x.rows(), L.out_features());
+    const Mat<T>& h = h_.back();
+    forward_blocks(x, [&](Index r0, Index n) {
+      y_.middleRows(r0, n).noalias() = h.middleRows(r0, n) * L.weight().transpose();
+      y_.middleRows(r0, n).rowwise() += L.bias();
+    });
     return y_;
   }
 
@@ -112,27 +115,18 @@ class ReluMlp {
                 Index dx_col0) {
     require_forwarded("ReluMlp::backward", y_);
     check_same_shape("ReluMlp::backward", "dy", dy, y_);
+    check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
-    const Mat<T>& hL = h_.back();
-    require(grad_rows >= 0 && grad_rows <= hL.rows(), "ReluMlp::backward", "grad_rows",
-            grad_rows, "in [0, N]");
-    const Index g = grad_rows;
-    L.weight_grad().noalias() += dy.topRows(g).transpose() * hL.topRows(g);
-    add_row_sums(dy, g, L.bias_grad());
     if (L.out_features() == 1) {
-      // Rank-1: dz_L = [h_L > 0] dy w, one pass that also adds rows [0, g) into db_L.
-      Mat<T>& dz = dz_.back();
-      dz.resize(hL.rows(), hL.cols());
-      const auto w = L.weight().row(0).array();
-      auto& db = layers_[layers_.size() - 2].bias_grad();
-      for (Index r = 0; r < hL.rows(); ++r) {
-        dz.row(r) = (hL.row(r).array() > T(0)).select(dy(r, 0) * w, T(0));
-        if (r < g) db += dz.row(r);
-      }
-      backward_hidden(grad_rows, dx_row0, dx_col0, true);
-    } else {
-      backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0);
+      backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+        scalar_head_block(dy, r0, n, gb, dz);
+      });
+      return;
     }
+    const Mat<T>& hL = h_.back();
+    L.weight_grad().noalias() += dy.topRows(grad_rows).transpose() * hL.topRows(grad_rows);
+    add_row_sums(dy, grad_rows, L.bias_grad());
+    backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0);
   }
 
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
@@ -140,8 +134,11 @@ class ReluMlp {
                          Index dx_col0) {
     require_forwarded("ReluMlp::backward_features", x_);
     check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
-    dz_.back() = dh;
-    backward_hidden(grad_rows, dx_row0, dx_col0, false);
+    check_rows("ReluMlp::backward_features", grad_rows, dx_row0, dx_col0);
+    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+      dz = dh.middleRows(r0, n);
+      top_gate(r0, gb).apply(dz);
+    });
   }
 
   /// Back-propagates dh = dy W (dy (N, m), W (m, H_L): a head on the features) through the
@@ -151,15 +148,10 @@ class ReluMlp {
     require_forwarded("ReluMlp::backward_through", x_);
     check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
     check_cols("ReluMlp::backward_through", "W", W, feature_dim());
-    require(grad_rows >= 0 && grad_rows <= x_.rows(), "ReluMlp::backward_through", "grad_rows",
-            grad_rows, "in [0, N]");  // before the product adds into the bias gradient
-    const Mat<T>& hL = h_.back();
-    Mat<T>& dz = dz_.back();
-    dz.resize(hL.rows(), hL.cols());
-    gemm(ws_, dz, dy, W, T(1), false,
-         ReluGateSum<T>{{hL.data(), hL.cols()}, layers_[layers_.size() - 2].bias_grad().data(),
-                        grad_rows});
-    backward_hidden(grad_rows, dx_row0, dx_col0, true);
+    check_rows("ReluMlp::backward_through", grad_rows, dx_row0, dx_col0);
+    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+      gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
+    });
   }
 
   const Mat<T>& input_grad() const { return dx_; }
@@ -187,41 +179,109 @@ class ReluMlp {
     for (Index r = 0; r < g; ++r) acc += m.row(r);
   }
 
-  // Back-propagation through the hidden layers from dL/dh_L held in dz_.back() (already
-  // through the top ReLU, with its bias gradient added, when `top_done`).
-  void backward_hidden(Index grad_rows, Index dx_row0, Index dx_col0, bool top_done) {
+  void check_rows(const char* where, Index grad_rows, Index dx_row0, Index dx_col0) const {
     const Index N = x_.rows();
-    require(grad_rows >= 0 && grad_rows <= N, "ReluMlp::backward", "grad_rows", grad_rows,
-            "in [0, N]");
-    require(dx_row0 >= 0 && dx_row0 <= N, "ReluMlp::backward", "dx_row0", dx_row0, "in [0, N]");
-    require(dx_col0 >= 0 && dx_col0 < in_features(), "ReluMlp::backward", "dx_col0", dx_col0,
-            "in [0, in)");
-    const Index g = grad_rows;
-    for (std::size_t kk = h_.size(); kk-- > 0;) {
-      Mat<T>& dz = dz_[kk];
-      const Mat<T>& hk1 = h_[kk];  // output of layer kk
-      Linear<T>& L = layers_[kk];
-      // dz = dh * ReLU'(z) with ReLU'(z) = [h > 0]; db += sum of rows [0, g) of dz.
-      const ReluGateSum<T> relu_grad{{hk1.data(), hk1.cols()}, L.bias_grad().data(), g};
-      if (kk + 1 < h_.size()) {
-        dz.resize(N, hk1.cols());
-        gemm(ws_, dz, dz_[kk + 1], layers_[kk + 1].weight(), T(1), false, relu_grad);
-      } else if (!top_done) {
-        relu_grad.apply(dz);
+    require(grad_rows >= 0 && grad_rows <= N, where, "grad_rows", grad_rows, "in [0, N]");
+    require(dx_row0 >= 0 && dx_row0 <= N, where, "dx_row0", dx_row0, "in [0, N]");
+    require(dx_col0 >= 0 && dx_col0 < in_features(), where, "dx_col0", dx_col0, "in [0, in)");
+  }
+
+  // Hidden layers kBlockRows rows at a time (a block's activations stay in cache from one
+  // layer to the next; each element's sum is the same as in one product over all rows), then
+  // `head(r0, n)` on the block's features.
+  template <class Head>
+  void forward_blocks(const Eigen::Ref<const Mat<T>>& x, Head&& head) {
+    check_cols("ReluMlp::forward", "x", x, in_features());
+    x_ = x;
+    const Index N = x_.rows();
+    for (std::size_t k = 0; k < h_.size(); ++k) h_[k].resize(N, layers_[k].out_features());
+    for (Index r0 = 0; r0 < N; r0 += kBlockRows) {
+      const Index n = std::min(kBlockRows, N - r0);
+      for (std::size_t k = 0; k < h_.size(); ++k) {
+        const Linear<T>& L = layers_[k];
+        const Mat<T>& in = k == 0 ? x_ : h_[k - 1];
+        gemm(ws_, h_[k].middleRows(r0, n), in.middleRows(r0, n), L.weight().transpose(), T(1),
+             false, BiasRelu<T>{L.bias().data()});
       }
-      const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
-      gemm(ws_, L.weight_grad(), dz.topRows(g).transpose(), hin.topRows(g), T(1), true);
+      head(r0, n);
     }
-    const Index nr = N - dx_row0, nc = in_features() - dx_col0;
-    dx_.resize(nr, nc);
-    if (nr > 0)
-      gemm(ws_, dx_, dz_[0].bottomRows(nr), layers_[0].weight().rightCols(nc), T(1), false);
+  }
+
+  // ReLU gate of the top hidden layer for block rows [r0, r0 + n), adding rows [0, gb) of
+  // the block into that layer's bias gradient.
+  ReluGateSum<T> top_gate(Index r0, Index gb) {
+    const Mat<T>& hL = h_.back();
+    return {{hL.data() + r0 * hL.cols(), hL.cols()}, layers_[layers_.size() - 2].bias_grad().data(),
+            gb};
+  }
+
+  // Scalar head y = h_L w^T + b on block rows r = r0 + i (i < n) of h_L (N, H):
+  //   dz[i] = [h_L[r] > 0] dy_r w;  for i < gb: dw += dy_r h_L[r], db += dy_r, db_L += dz[i].
+  void scalar_head_block(const Eigen::Ref<const Mat<T>>& dy, Index r0, Index n, Index gb,
+                         Mat<T>& dz) {
+    Linear<T>& L = layers_.back();
+    const Mat<T>& hL = h_.back();
+    const Index H = hL.cols();
+    const T* w = L.weight().data();
+    T* dw = L.weight_grad().data();
+    T* db_l = layers_[layers_.size() - 2].bias_grad().data();
+    T& db = L.bias_grad()(0);
+    for (Index i = 0; i < n; ++i) {
+      const T c = dy(r0 + i, 0);
+      const T* h = hL.data() + (r0 + i) * H;
+      T* d = dz.data() + i * H;
+      for (Index j = 0; j < H; ++j) d[j] = h[j] > T(0) ? c * w[j] : T(0);
+      if (i >= gb) continue;
+      db += c;
+      for (Index j = 0; j < H; ++j) {
+        dw[j] += c * h[j];
+        db_l[j] += d[j];
+      }
+    }
+  }
+
+  // Back-propagation through the hidden layers, kBlockRows rows at a time (each block's
+  // gradients stay in cache from one layer to the next). `top(r0, n, gb, dz)` writes dL/dz of
+  // the top hidden layer for block rows [r0, r0 + n) into dz (n, H_L), already through its ReLU
+  // and with rows [0, gb) added into its bias gradient. Rows needed: [0, g) for the parameter
+  // gradients and [dx_row0, N) for dx; blocks start at multiples of kBlockRows, so each weight
+  // gradient adds its rows in the order (and the K blocks) of one product over rows [0, g).
+  template <class Top>
+  void backward_blocks(Index grad_rows, Index dx_row0, Index dx_col0, Top&& top) {
+    const Index N = x_.rows(), g = grad_rows;
+    const Index end = dx_row0 < N ? N : g;
+    const Index nc = in_features() - dx_col0;
+    dx_.resize(N - dx_row0, nc);
+    for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
+      const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
+      dzb_.back().resize(n, h_.back().cols());
+      top(r0, n, gb, dzb_.back());
+      for (std::size_t kk = h_.size(); kk-- > 0;) {
+        Mat<T>& dz = dzb_[kk];
+        Linear<T>& L = layers_[kk];
+        if (kk + 1 < h_.size()) {
+          // dz = (dz_{k+1} W_{k+1}) * [h_k > 0]; db_k += rows [0, gb) of dz.
+          const Mat<T>& hk = h_[kk];
+          dz.resize(n, hk.cols());
+          gemm(ws_, dz, dzb_[kk + 1], layers_[kk + 1].weight(), T(1), false,
+               ReluGateSum<T>{{hk.data() + r0 * hk.cols(), hk.cols()}, L.bias_grad().data(), gb});
+        }
+        const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
+        if (gb > 0)
+          gemm(ws_, L.weight_grad(), dz.topRows(gb).transpose(), hin.middleRows(r0, gb), T(1),
+               true);
+      }
+      const Index lo = std::max(r0, dx_row0);
+      if (lo < r0 + n)
+        gemm(ws_, dx_.middleRows(lo - dx_row0, r0 + n - lo), dzb_[0].middleRows(lo - r0, r0 + n - lo),
+             layers_[0].weight().rightCols(nc), T(1), false);
+    }
   }
 
   std::vector<Linear<T>> layers_;
   Mat<T> x_;                 // (N, in)
   std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU
-  std::vector<Mat<T>> dz_;   // dz_[k]: (N, H_k) gradient before ReLU
+  std::vector<Mat<T>> dzb_;  // dzb_[k]: (n, H_k) gradient before ReLU of one row block
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
   mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
