@@ -194,16 +194,38 @@ class ReluMlp {
     check_cols("ReluMlp::forward", "x", x, in_features());
     x_ = x;
     const Index N = x_.rows();
-    for (std::size_t k = 0; k < h_.size(); ++k) h_[k].resize(N, layers_[k].out_features());
+    for (std::size_t k = 0; k < h_.size(); ++k)
+      if (keeps(k)) h_[k].resize(N, layers_[k].out_features());
     for (Index r0 = 0; r0 < N; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, N - r0);
-      for (std::size_t k = 0; k < h_.size(); ++k) {
-        const Linear<T>& L = layers_[k];
-        const Mat<T>& in = k == 0 ? x_ : h_[k - 1];
-        gemm(ws_, h_[k].middleRows(r0, n), in.middleRows(r0, n), L.weight().transpose(), T(1),
-             false, BiasRelu<T>{L.bias().data()});
-      }
+      for (std::size_t k = 0; k < h_.size(); ++k) layer_forward(k, r0, n);
       head(r0, n);
+    }
+  }
+
+  // h_0 is not kept when deeper layers exist: the backward pass recomputes it block by block
+  // from x (a thin product, K = in), which costs less than its round trip through memory
+  // (N x H_0 floats written, then read back). h0_ holds the current block's h_0.
+  bool keeps(std::size_t k) const { return k > 0 || h_.size() == 1; }
+
+  // Rows [r0, r0 + n) of h_k (k < number of hidden layers) or, for k = -1, of x.
+  Eigen::Map<const Mat<T>> rows_of(std::ptrdiff_t k, Index r0, Index n) const {
+    if (k < 0) return {x_.data() + r0 * x_.cols(), n, x_.cols()};
+    const std::size_t u = static_cast<std::size_t>(k);
+    if (!keeps(u)) return {h0_.data(), n, h0_.cols()};
+    return {h_[u].data() + r0 * h_[u].cols(), n, h_[u].cols()};
+  }
+
+  // h_k = relu(h_{k-1} W_k^T + b_k) for block rows [r0, r0 + n).
+  void layer_forward(std::size_t k, Index r0, Index n) {
+    const Linear<T>& L = layers_[k];
+    const auto in = rows_of(static_cast<std::ptrdiff_t>(k) - 1, r0, n);
+    const BiasRelu<T> bias_relu{L.bias().data()};
+    if (keeps(k)) {
+      gemm(ws_, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
+    } else {
+      h0_.resize(n, L.out_features());
+      gemm(ws_, h0_, in, L.weight().transpose(), T(1), false, bias_relu);
     }
   }
 
@@ -221,22 +243,19 @@ class ReluMlp {
                          Mat<T>& dz) {
     Linear<T>& L = layers_.back();
     const Mat<T>& hL = h_.back();
-    const Index H = hL.cols();
-    const T* w = L.weight().data();
-    T* dw = L.weight_grad().data();
-    T* db_l = layers_[layers_.size() - 2].bias_grad().data();
+    const auto w = L.weight().row(0).array();
+    auto dw = L.weight_grad().row(0).array();
+    auto db_l = layers_[layers_.size() - 2].bias_grad().array();
     T& db = L.bias_grad()(0);
     for (Index i = 0; i < n; ++i) {
       const T c = dy(r0 + i, 0);
-      const T* h = hL.data() + (r0 + i) * H;
-      T* d = dz.data() + i * H;
-      for (Index j = 0; j < H; ++j) d[j] = h[j] > T(0) ? c * w[j] : T(0);
+      const auto h = hL.row(r0 + i).array();
+      auto d = dz.row(i).array();
+      d = (h > T(0)).select(c * w, T(0));
       if (i >= gb) continue;
       db += c;
-      for (Index j = 0; j < H; ++j) {
-        dw[j] += c * h[j];
-        db_l[j] += d[j];
-      }
+      dw += c * h;
+      db_l += d;
     }
   }
 
@@ -254,6 +273,7 @@ class ReluMlp {
     dx_.resize(N - dx_row0, nc);
     for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
+      if (!keeps(0)) layer_forward(0, r0, n);
       dzb_.back().resize(n, h_.back().cols());
       top(r0, n, gb, dzb_.back());
       for (std::size_t kk = h_.size(); kk-- > 0;) {
@@ -261,15 +281,14 @@ class ReluMlp {
         Linear<T>& L = layers_[kk];
         if (kk + 1 < h_.size()) {
           // dz = (dz_{k+1} W_{k+1}) * [h_k > 0]; db_k += rows [0, gb) of dz.
-          const Mat<T>& hk = h_[kk];
+          const auto hk = rows_of(static_cast<std::ptrdiff_t>(kk), r0, n);
           dz.resize(n, hk.cols());
           gemm(ws_, dz, dzb_[kk + 1], layers_[kk + 1].weight(), T(1), false,
-               ReluGateSum<T>{{hk.data() + r0 * hk.cols(), hk.cols()}, L.bias_grad().data(), gb});
+               ReluGateSum<T>{{hk.data(), hk.cols()}, L.bias_grad().data(), gb});
         }
-        const Mat<T>& hin = kk == 0 ? x_ : h_[kk - 1];
         if (gb > 0)
-          gemm(ws_, L.weight_grad(), dz.topRows(gb).transpose(), hin.middleRows(r0, gb), T(1),
-               true);
+          gemm(ws_, L.weight_grad(), dz.topRows(gb).transpose(),
+               rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb), T(1), true);
       }
       const Index lo = std::max(r0, dx_row0);
       if (lo < r0 + n)
@@ -280,7 +299,8 @@ class ReluMlp {
 
   std::vector<Linear<T>> layers_;
   Mat<T> x_;                 // (N, in)
-  std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU
+  std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU (h_[0] only if it is the last)
+  Mat<T> h0_;                // (n, H_0) h_0 of the current block when h_[0] is not kept
   std::vector<Mat<T>> dzb_;  // dzb_[k]: (n, H_k) gradient before ReLU of one row block
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
