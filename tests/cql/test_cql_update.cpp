@@ -333,28 +333,32 @@ MlpReference reference_backward(detail::ReluMlp<double>& net, const Mat<double>&
 }  // namespace
 
 TEST_CASE("ReluMlp: blocked passes over many rows equal the whole-matrix formulas", "[cql]") {
-  // 600 rows = two full 256-row blocks and a partial one; parameter gradients from the first
-  // 530 rows, the input gradient of rows [300, 600) and columns [4, 7).
-  const Index N = 600, g = 530, dx_row0 = 300, dx_col0 = 4;
-  for (const Index out : {1, 3}) {
-    for (const std::vector<Index> hidden : {std::vector<Index>{9}, std::vector<Index>{9, 11, 5}}) {
-      CAPTURE(out, hidden.size());
-      Rng rng(21);
-      detail::ReluMlp<double> net(7, hidden, out, rng);
-      Mat<double> x(N, 7), dy(N, out);
-      rng.fill_normal(x, 0.0, 1.0);
-      rng.fill_normal(dy, 0.0, 1.0);
-      const MlpReference want = reference_backward(net, x, dy, g, dx_row0, dx_col0);
-      net.zero_grad();
-      CHECK((net.forward(x) - want.y).cwiseAbs().maxCoeff() < 1e-12);
-      net.backward(dy, g, dx_row0, dx_col0);
-      for (std::size_t k = 0; k <= hidden.size(); ++k) {
-        CAPTURE(k);
-        CHECK((net.layer(k).weight_grad() - want.dW[k]).cwiseAbs().maxCoeff() < 1e-10);
-        CHECK((net.layer(k).bias_grad() - want.db[k]).cwiseAbs().maxCoeff() < 1e-10);
+  // 600 rows = two full 256-row blocks and a partial one (the first hidden layer recomputed in
+  // backward), 200 rows = one block (kept); parameter gradients from the first 88% of the rows,
+  // the input gradient of the second half of the rows and of columns [4, 7).
+  const std::vector<Index> shallow{9}, deep{9, 11, 5};
+  for (const Index N : {200, 600}) {
+    const Index g = N * 53 / 60, dx_row0 = N / 2, dx_col0 = 4;
+    for (const Index out : {1, 3}) {
+      for (const auto* hidden : {&shallow, &deep}) {
+        CAPTURE(N, out, hidden->size());
+        Rng rng(21);
+        detail::ReluMlp<double> net(7, *hidden, out, rng);
+        Mat<double> x(N, 7), dy(N, out);
+        rng.fill_normal(x, 0.0, 1.0);
+        rng.fill_normal(dy, 0.0, 1.0);
+        const MlpReference want = reference_backward(net, x, dy, g, dx_row0, dx_col0);
+        net.zero_grad();
+        CHECK((net.forward(x) - want.y).cwiseAbs().maxCoeff() < 1e-12);
+        net.backward(dy, g, dx_row0, dx_col0);
+        for (std::size_t k = 0; k <= hidden->size(); ++k) {
+          CAPTURE(k);
+          CHECK((net.layer(k).weight_grad() - want.dW[k]).cwiseAbs().maxCoeff() < 1e-10);
+          CHECK((net.layer(k).bias_grad() - want.db[k]).cwiseAbs().maxCoeff() < 1e-10);
+        }
+        REQUIRE(net.input_grad().rows() == N - dx_row0);
+        CHECK((net.input_grad() - want.dx).cwiseAbs().maxCoeff() < 1e-10);
       }
-      REQUIRE(net.input_grad().rows() == N - dx_row0);
-      CHECK((net.input_grad() - want.dx).cwiseAbs().maxCoeff() < 1e-10);
     }
   }
 }

@@ -194,6 +194,7 @@ class ReluMlp {
     check_cols("ReluMlp::forward", "x", x, in_features());
     x_ = x;
     const Index N = x_.rows();
+    recompute_h0_ = h_.size() > 1 && N > kBlockRows;
     for (std::size_t k = 0; k < h_.size(); ++k)
       if (keeps(k)) h_[k].resize(N, layers_[k].out_features());
     for (Index r0 = 0; r0 < N; r0 += kBlockRows) {
@@ -203,10 +204,11 @@ class ReluMlp {
     }
   }
 
-  // h_0 is not kept when deeper layers exist: the backward pass recomputes it block by block
-  // from x (a thin product, K = in), which costs less than its round trip through memory
-  // (N x H_0 floats written, then read back). h0_ holds the current block's h_0.
-  bool keeps(std::size_t k) const { return k > 0 || h_.size() == 1; }
+  // h_0 is not kept when deeper layers exist and there are several blocks: the backward pass
+  // recomputes it block by block from x (a thin product, K = in), which costs less than its
+  // round trip through memory (N x H_0 floats written, then read back). h0_ holds the current
+  // block's h_0. One block stays in cache anyway, so it is kept.
+  bool keeps(std::size_t k) const { return k > 0 || !recompute_h0_; }
 
   // Rows [r0, r0 + n) of h_k (k < number of hidden layers) or, for k = -1, of x.
   Eigen::Map<const Mat<T>> rows_of(std::ptrdiff_t k, Index r0, Index n) const {
@@ -299,8 +301,9 @@ class ReluMlp {
 
   std::vector<Linear<T>> layers_;
   Mat<T> x_;                 // (N, in)
-  std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU (h_[0] only if it is the last)
-  Mat<T> h0_;                // (n, H_0) h_0 of the current block when h_[0] is not kept
+  std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
+  Mat<T> h0_;                // (n, H_0) h_0 of the current block when recompute_h0_
+  bool recompute_h0_ = false;  // h_0 recomputed per block in backward (set by forward)
   std::vector<Mat<T>> dzb_;  // dzb_[k]: (n, H_k) gradient before ReLU of one row block
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
