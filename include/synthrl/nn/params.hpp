@@ -72,6 +72,47 @@ void add_param_grads(const std::vector<ParamRef<T>>& src, const std::vector<Para
   for (std::size_t i = 0; i < src.size(); ++i) dst[i].flat_grad() += src[i].flat_grad();
 }
 
+/// Split of a parameter list for two lanes: the first entry boundary at or after half of the
+/// elements such that no value buffer is listed on both sides (params.size(): no split).
+template <class T>
+std::size_t half_split(const std::vector<ParamRef<T>>& params) {
+  Index total = 0, seen = 0;
+  for (const auto& p : params) total += p.size();
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    if (i > 0 && 2 * seen >= total) {
+      bool shared = false;
+      for (std::size_t a = 0; a < i && !shared; ++a)
+        for (std::size_t b = i; b < params.size() && !shared; ++b)
+          shared = params[a].value == params[b].value;
+      if (!shared) return i;
+    }
+    seen += params[i].size();
+  }
+  return params.size();
+}
+
+/// copy_param_values and add_param_grads with the entries split over two lanes
+/// (`lanes.run(f0, f1)`, e.g. detail::TwoLane) at half_split(src): element-wise, so the same
+/// result as one pass.
+template <class T, class Lanes>
+void copy_param_values(const std::vector<ParamRef<T>>& src, const std::vector<ParamRef<T>>& dst,
+                       Lanes& lanes) {
+  const std::size_t cut = half_split(src);
+  const auto part = [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) dst[i].flat_value() = src[i].flat_value();
+  };
+  lanes.run([&] { part(0, cut); }, [&] { part(cut, src.size()); });
+}
+template <class T, class Lanes>
+void add_param_grads(const std::vector<ParamRef<T>>& src, const std::vector<ParamRef<T>>& dst,
+                     Lanes& lanes) {
+  const std::size_t cut = half_split(dst);
+  const auto part = [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) dst[i].flat_grad() += src[i].flat_grad();
+  };
+  lanes.run([&] { part(0, cut); }, [&] { part(cut, src.size()); });
+}
+
 /// Sets every gradient of `module` to zero.
 template <class Module>
 void zero_grads(Module& module) {

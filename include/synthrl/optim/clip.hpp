@@ -36,15 +36,22 @@ bool seen_grad_before(const std::vector<ParamRef<T>>& params, std::size_t i) {
 }  // namespace detail
 
 /// Global 2-norm of the gradients of `params` (each buffer once). Does not modify them.
+/// Eight running sums (element j of a tensor into sum j mod 8, added pairwise at the end) so
+/// the loop vectorises; the order is fixed, so the result is too.
 template <std::floating_point T>
 T grad_norm(const std::vector<ParamRef<T>>& params) {
-  double ss = 0.0;
+  constexpr Index kLanes = 8;
+  double ss[kLanes] = {};
   for (std::size_t i = 0; i < params.size(); ++i) {
     if (detail::seen_grad_before(params, i)) continue;
     const T* g = params[i].grad;
-    for (Index j = 0; j < params[i].size(); ++j) ss += static_cast<double>(g[j]) * g[j];
+    const Index n = params[i].size(), whole = n / kLanes * kLanes;
+    for (Index j = 0; j < whole; j += kLanes)
+      for (Index l = 0; l < kLanes; ++l) ss[l] += static_cast<double>(g[j + l]) * g[j + l];
+    for (Index j = whole; j < n; ++j) ss[j - whole] += static_cast<double>(g[j]) * g[j];
   }
-  return static_cast<T>(std::sqrt(ss));
+  const double total = ((ss[0] + ss[1]) + (ss[2] + ss[3])) + ((ss[4] + ss[5]) + (ss[6] + ss[7]));
+  return static_cast<T>(std::sqrt(total));
 }
 
 /// Scales all gradients of `params` so their global 2-norm is at most about `max_norm`

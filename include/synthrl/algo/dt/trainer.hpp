@@ -183,7 +183,7 @@ class DtTrainer {
   T split_forward_backward(const DtBatch<T>& batch, std::int64_t k) {
     const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index B = batch.B, K = batch.K, B0 = B / 2, B1 = B - B0;
-    copy_param_values(params_, replica_params_);  // the replica gets the current weights
+    copy_param_values(params_, replica_params_, lanes_);  // the replica gets the current weights
     slice(batch, 0, B0, half_[0]);
     slice(batch, B0, B1, half_[1]);
     replica_rng_ = dropout_rng_;
@@ -198,7 +198,7 @@ class DtTrainer {
     const T loss = checked_loss(pred_, batch, k);
     lanes_.run([&] { model_.backward(dpred_.topRows(B0 * K)); },
                [&] { replica_->backward(dpred_.bottomRows(B1 * K)); });
-    add_param_grads(replica_params_, params_);
+    add_param_grads(replica_params_, params_, lanes_);
     return loss;
   }
 

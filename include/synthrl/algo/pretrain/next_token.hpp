@@ -238,7 +238,7 @@ class NextTokenTrainer {
   T split_loss(const TokenMat& tokens, const TokenMat* targets) {
     const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index B = tokens.rows(), B0 = B / 2, B1 = B - B0;
-    copy_param_values(params_, replica_params_);
+    copy_param_values(params_, replica_params_, lanes_);
     half_tokens_[0] = tokens.topRows(B0);
     half_tokens_[1] = tokens.bottomRows(B1);
     if (targets) {
@@ -258,7 +258,7 @@ class NextTokenTrainer {
           replica_->zero_grad();
           part[1] = replica_->loss(half_tokens_[1], targets ? &half_targets_[1] : nullptr, true, B);
         });
-    add_param_grads(replica_params_, params_);
+    add_param_grads(replica_params_, params_, lanes_);
     return part[0] + part[1];
   }
 
