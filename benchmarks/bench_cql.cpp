@@ -2,22 +2,26 @@
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
-// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, two runs
-// at 05:12 and 05:14 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
+// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, runs between
+// 07:13 and 07:51 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
 // benchmarks/README.md):
-//   BM_CqlUpdate_Step/1/256        21.8-25.5 ms (39-46 updates/s)
-//   BM_CqlUpdate_Step/2/256        13.0-13.5 ms (74-78 updates/s = 4.2-4.4x the 17.6/s reference;
-//                                  target >= 53). Same run as PyTorch with OpenBLAS
-//                                  (scripts/bench-vs-torch, 05:30): 78 vs 27.2/s = 2.9x
-//   BM_ForwardDynamics_Step/1/256  1.98-2.00 ms (500-504/s)
-//   BM_ForwardDynamics_Step/2/256  1.01-1.15 ms (870-990/s: 100k pre-training updates in
-//                                  101-115 s; target 120 s). Earlier loaded runs: 1.3-1.7 ms.
-//                                  Same run as PyTorch with OpenBLAS: 957 vs 282/s = 3.4x
+//   BM_CqlUpdate_Step/1/256        21.2-22.1 ms (45-47 updates/s); loaded minutes 22-34 ms
+//   BM_CqlUpdate_Step/2/256        13.6-15.2 ms (66-74 updates/s = 3.7-4.2x the 17.6/s reference;
+//                                  target >= 53); loaded minutes 15.5-17.9 ms. Same run as
+//                                  PyTorch with OpenBLAS (scripts/bench-vs-torch, 07:51): 79.4 vs
+//                                  26.0/s = 3.06x. Interleaved with the previous version in one
+//                                  process: 0.925x its time (2 threads), 0.938x (1 thread)
+//   BM_ForwardDynamics_Step/1/256  2.01-2.06 ms (485-497/s)
+//   BM_ForwardDynamics_Step/2/256  1.18-1.47 ms (680-850/s: 100k pre-training updates in
+//                                  118-147 s; target 120 s); earlier quiet runs 1.01-1.15 ms.
+//                                  Same run as PyTorch with OpenBLAS: 847 vs 301/s = 2.8x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
-// gate and the bias-gradient sums fused into their stores; the optimiser steps run on both
-// lanes, the actor at s' beside the actor at s. Two lanes give 1.6-1.95x (CQL; the actor backward
-// and the loss assembly stay on one lane) and
-// 1.7-1.95x (forward dynamics).
+// gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
+// through all layers (detail/relu_mlp.hpp); the optimiser steps run on both lanes, the actor at
+// s' beside the actor at s, the actor backward beside the Q step. Two lanes give 1.45-1.65x
+// (CQL) and 1.4-1.75x (forward dynamics) here: two independent one-thread CQL processes side by
+// side each run 16-20% slower than one alone, so this machine itself caps two-core scaling near
+// 1.7x for these memory-heavy steps.
 #include <benchmark/benchmark.h>
 
 #include <vector>
