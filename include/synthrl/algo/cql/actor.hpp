@@ -69,7 +69,12 @@ class CqlActor {
   /// Buffers of a pass that leaves this actor's caches alone (one per concurrent pass).
   struct Detached {
     detail::GemmWorkspace<T> ws;
-    Mat<T> y, work[2], mean, raw, log_std, rep_mean, rep_log_std;  // as the actor's own
+    Mat<T> y, work[2], mean, raw, log_std;  // as the actor's own
+  };
+  /// Buffers of one sample_repeat from a detached pass: one per call of a different K, so that
+  /// no call resizes another's (no allocation once warm).
+  struct Sampling {
+    Mat<T> rep_mean, rep_log_std;  // (K*N, A)
     TanhGaussian<T> tg;
   };
   /// No-gradient pass at obs (N, S) into `d` (the s' pass of an update): same values as
@@ -79,10 +84,10 @@ class CqlActor {
     net_.predict(obs, d.y, d.work, d.ws);
     split(d.y, d.mean, d.raw, d.log_std);
   }
-  /// sample_repeat from a detached pass.
-  void sample_repeat(Detached& d, const Eigen::Ref<const Mat<T>>& eps, Mat<T>& action,
-                     Vec<T>& logp) const {
-    repeat(d.mean, d.log_std, eps, d.rep_mean, d.rep_log_std, d.tg, action, logp);
+  /// sample_repeat from a detached pass, with the buffers `s`.
+  void sample_repeat(const Detached& d, Sampling& s, const Eigen::Ref<const Mat<T>>& eps,
+                     Mat<T>& action, Vec<T>& logp) const {
+    repeat(d.mean, d.log_std, eps, s.rep_mean, s.rep_log_std, s.tg, action, logp);
   }
 
   /// Gradients of the last sample(): da (N, A), dlogp (N). Adds into every parameter.

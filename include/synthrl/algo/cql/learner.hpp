@@ -240,8 +240,8 @@ class CqlLearner {
         },
         [&] {
           actor_.forward_detached(b.next_obs, next_pass_);
-          actor_.sample_repeat(next_pass_, nz.eps_next, next_act_, next_logp_);
-          actor_.sample_repeat(next_pass_, nz.eps_nxt, nxt_act_, nxt_logp_);
+          actor_.sample_repeat(next_pass_, next_draw_[0], nz.eps_next, next_act_, next_logp_);
+          actor_.sample_repeat(next_pass_, next_draw_[1], nz.eps_nxt, nxt_act_, nxt_logp_);
         });
     const Mat<T>& a_new = *a_new_p;
     const Vec<T>& logp = actor_.log_prob();
@@ -404,7 +404,8 @@ class CqlLearner {
 
   Mat<T> next_act_, nxt_act_, cur_act_;  // (B, A), (nB, A), (nB, A)
   Vec<T> next_logp_, nxt_logp_, cur_logp_;
-  typename CqlActor<T>::Detached next_pass_;  // the actor at s' (second lane)
+  typename CqlActor<T>::Detached next_pass_;     // the actor at s' (second lane)
+  typename CqlActor<T>::Sampling next_draw_[2];  // its samples: a' (B), the CQL actions (nB)
   Mat<T> X_;                             // (R, S + A)
   Mat<T> Xt_;                            // (B, S + A)
   Vec<T> log_density_;                   // (3n B)

@@ -118,7 +118,7 @@ class ReluMlp {
     check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
     if (L.out_features() == 1) {
-      backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+      backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
         scalar_head_block(dy, r0, n, gb, dz);
       });
       return;
@@ -135,7 +135,7 @@ class ReluMlp {
     require_forwarded("ReluMlp::backward_features", x_);
     check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
     check_rows("ReluMlp::backward_features", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
       dz = dh.middleRows(r0, n);
       top_gate(r0, gb).apply(dz);
     });
@@ -149,7 +149,7 @@ class ReluMlp {
     check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
     check_cols("ReluMlp::backward_through", "W", W, feature_dim());
     check_rows("ReluMlp::backward_through", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, Mat<T>& dz) {
+    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
       gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
     });
   }
@@ -214,7 +214,7 @@ class ReluMlp {
   Eigen::Map<const Mat<T>> rows_of(std::ptrdiff_t k, Index r0, Index n) const {
     if (k < 0) return {x_.data() + r0 * x_.cols(), n, x_.cols()};
     const std::size_t u = static_cast<std::size_t>(k);
-    if (!keeps(u)) return {h0_.data(), n, h0_.cols()};
+    if (!keeps(u)) return {h0_.data(), n, h0_.cols()};  // the current block (block_of)
     return {h_[u].data() + r0 * h_[u].cols(), n, h_[u].cols()};
   }
 
@@ -226,23 +226,32 @@ class ReluMlp {
     if (keeps(k)) {
       gemm(ws_, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
     } else {
-      h0_.resize(n, L.out_features());
-      gemm(ws_, h0_, in, L.weight().transpose(), T(1), false, bias_relu);
+      gemm(ws_, block_of(h0_, n, L.out_features()), in, L.weight().transpose(), T(1), false,
+           bias_relu);
     }
+  }
+
+  // The first n rows of `buf` as an (n, cols) matrix. buf only grows, so the blocks of every
+  // pass reuse it (no allocation once warm, whatever the last block's size).
+  using BlockMap = Eigen::Map<Mat<T>>;
+  static BlockMap block_of(Mat<T>& buf, Index n, Index cols) {
+    if (buf.cols() != cols) buf.resize(n, cols);
+    else if (buf.rows() < n) buf.resize(n, cols);
+    return {buf.data(), n, cols};
   }
 
   // ReLU gate of the top hidden layer for block rows [r0, r0 + n), adding rows [0, gb) of
   // the block into that layer's bias gradient.
   ReluGateSum<T> top_gate(Index r0, Index gb) {
     const Mat<T>& hL = h_.back();
-    return {{hL.data() + r0 * hL.cols(), hL.cols()}, layers_[layers_.size() - 2].bias_grad().data(),
-            gb};
+    T* db = layers_[layers_.size() - 2].bias_grad().data();
+    return {{hL.data() + r0 * hL.cols(), hL.cols()}, db, gb};
   }
 
   // Scalar head y = h_L w^T + b on block rows r = r0 + i (i < n) of h_L (N, H):
   //   dz[i] = [h_L[r] > 0] dy_r w;  for i < gb: dw += dy_r h_L[r], db += dy_r, db_L += dz[i].
   void scalar_head_block(const Eigen::Ref<const Mat<T>>& dy, Index r0, Index n, Index gb,
-                         Mat<T>& dz) {
+                         BlockMap& dz) {
     Linear<T>& L = layers_.back();
     const Mat<T>& hL = h_.back();
     const auto w = L.weight().row(0).array();
@@ -276,25 +285,27 @@ class ReluMlp {
     for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
       if (!keeps(0)) layer_forward(0, r0, n);
-      dzb_.back().resize(n, h_.back().cols());
-      top(r0, n, gb, dzb_.back());
+      BlockMap dz_top = block_of(dzb_.back(), n, h_.back().cols());
+      top(r0, n, gb, dz_top);
       for (std::size_t kk = h_.size(); kk-- > 0;) {
-        Mat<T>& dz = dzb_[kk];
         Linear<T>& L = layers_[kk];
+        const Index width = L.out_features();
+        BlockMap dz = block_of(dzb_[kk], n, width);
         if (kk + 1 < h_.size()) {
           // dz = (dz_{k+1} W_{k+1}) * [h_k > 0]; db_k += rows [0, gb) of dz.
           const auto hk = rows_of(static_cast<std::ptrdiff_t>(kk), r0, n);
-          dz.resize(n, hk.cols());
-          gemm(ws_, dz, dzb_[kk + 1], layers_[kk + 1].weight(), T(1), false,
-               ReluGateSum<T>{{hk.data(), hk.cols()}, L.bias_grad().data(), gb});
+          const BlockMap above = block_of(dzb_[kk + 1], n, layers_[kk + 1].out_features());
+          gemm(ws_, dz, above, layers_[kk + 1].weight(), T(1), false,
+               ReluGateSum<T>{{hk.data(), width}, L.bias_grad().data(), gb});
         }
         if (gb > 0)
           gemm(ws_, L.weight_grad(), dz.topRows(gb).transpose(),
                rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb), T(1), true);
       }
-      const Index lo = std::max(r0, dx_row0);
-      if (lo < r0 + n)
-        gemm(ws_, dx_.middleRows(lo - dx_row0, r0 + n - lo), dzb_[0].middleRows(lo - r0, r0 + n - lo),
+      const Index lo = std::max(r0, dx_row0), m = r0 + n - lo;
+      if (m > 0)
+        gemm(ws_, dx_.middleRows(lo - dx_row0, m),
+             block_of(dzb_[0], n, layers_[0].out_features()).middleRows(lo - r0, m),
              layers_[0].weight().rightCols(nc), T(1), false);
     }
   }
