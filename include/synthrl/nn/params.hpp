@@ -73,7 +73,7 @@ void add_param_grads(const std::vector<ParamRef<T>>& src, const std::vector<Para
 }
 
 /// Split of a parameter list for two lanes: the first entry boundary at or after half of the
-/// elements such that no value buffer is listed on both sides (params.size(): no split).
+/// elements such that no tensor (value buffer) is listed on both sides (params.size(): none).
 template <class T>
 std::size_t half_split(const std::vector<ParamRef<T>>& params) {
   Index total = 0, seen = 0;
@@ -83,7 +83,7 @@ std::size_t half_split(const std::vector<ParamRef<T>>& params) {
       bool shared = false;
       for (std::size_t a = 0; a < i && !shared; ++a)
         for (std::size_t b = i; b < params.size() && !shared; ++b)
-          shared = params[a].value == params[b].value;
+          shared = params[a].size() > 0 && params[a].value == params[b].value;
       if (!shared) return i;
     }
     seen += params[i].size();

@@ -276,26 +276,6 @@ class AdamBase {
     }
   }
 
-  // Lane split: the first entry boundary at or after half of the elements such that no state
-  // slot has entries on both sides (none: everything on lane 0).
-  void choose_cut() {
-    const std::size_t n = params_.size();
-    std::vector<std::size_t> last(state_param_.size(), 0);  // slot -> last entry using it
-    for (std::size_t i = 0; i < n; ++i) last[slot_[i]] = i;
-    Index total = 0, seen = 0;
-    for (const auto& p : params_) total += p.size();
-    std::size_t reach = 0;  // max last-use over entries [0, i)
-    cut_ = n;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i > 0 && reach < i && 2 * seen >= total) {
-        cut_ = i;
-        return;
-      }
-      seen += params_[i].size();
-      reach = std::max(reach, last[slot_[i]]);
-    }
-  }
-
   void build_slots(const std::string& where, const DecayFilter& decay) {
     slot_.resize(params_.size());
     decay_.resize(params_.size());
@@ -335,7 +315,7 @@ class AdamBase {
     }
     m_ = Vec<T>::Zero(total);
     v_ = Vec<T>::Zero(total);
-    choose_cut();
+    cut_ = half_split(params_);  // no tensor (state slot) on both lanes
   }
 
   static bool overlaps(const T* a, Index na, const T* b, Index nb) {
