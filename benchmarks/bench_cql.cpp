@@ -13,8 +13,9 @@
 //                                  process: 0.925x its time (2 threads), 0.938x (1 thread)
 //   BM_ForwardDynamics_Step/1/256  2.01-2.06 ms (485-497/s)
 //   BM_ForwardDynamics_Step/2/256  1.18-1.47 ms (680-850/s: 100k pre-training updates in
-//                                  118-147 s; target 120 s); earlier quiet runs 1.01-1.15 ms.
-//                                  Same run as PyTorch with OpenBLAS: 847 vs 301/s = 2.8x
+//                                  118-147 s; target 120 s); 1.03 ms (970/s, 103 s) in a quiet
+//                                  minute at 08:27. Same run as PyTorch with OpenBLAS: 847 vs
+//                                  301/s = 2.8x. Interleaved with the previous version: 0.97x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
 // through all layers (detail/relu_mlp.hpp); the optimiser steps run on both lanes, the actor at
