@@ -3,26 +3,23 @@
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
 // Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, runs between
-// 07:13 and 07:51 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
+// 07:13 and 08:34 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
 // benchmarks/README.md):
-//   BM_CqlUpdate_Step/1/256        21.2-22.1 ms (45-47 updates/s); loaded minutes 22-34 ms
-//   BM_CqlUpdate_Step/2/256        13.6-15.2 ms (66-74 updates/s = 3.7-4.2x the 17.6/s reference;
-//                                  target >= 53); loaded minutes 15.5-17.9 ms. Same run as
-//                                  PyTorch with OpenBLAS (scripts/bench-vs-torch, 07:51): 79.4 vs
-//                                  26.0/s = 3.06x. Interleaved with the previous version in one
-//                                  process: 0.925x its time (2 threads), 0.938x (1 thread)
-//   BM_ForwardDynamics_Step/1/256  2.01-2.06 ms (485-497/s)
-//   BM_ForwardDynamics_Step/2/256  1.18-1.47 ms (680-850/s: 100k pre-training updates in
-//                                  118-147 s; target 120 s); 1.03 ms (970/s, 103 s) in a quiet
-//                                  minute at 08:27. Same run as PyTorch with OpenBLAS: 847 vs
-//                                  301/s = 2.8x. Interleaved with the previous version: 0.97x
+//   BM_CqlUpdate_Step/1/256        21.0-22.1 ms (45-48 updates/s); loaded minutes 22-34 ms
+//   BM_CqlUpdate_Step/2/256        10.9-11.5 ms (87-92 updates/s = 4.9-5.2x the 17.6/s reference;
+//                                  target >= 53) at 08:32; 13.6-17.9 ms (56-74/s) in loaded
+//                                  minutes before the lanes spun 2 ms. Same run as PyTorch with
+//                                  OpenBLAS (scripts/bench-vs-torch, 08:34): 86.2 vs 25.7/s = 3.35x
+//   BM_ForwardDynamics_Step/1/256  2.00-2.06 ms (485-501/s)
+//   BM_ForwardDynamics_Step/2/256  1.00-1.04 ms (963-1003/s: 100k pre-training updates in
+//                                  100-104 s; target 120 s) at 08:32; 1.18-1.47 ms in loaded
+//                                  minutes. Same run as PyTorch with OpenBLAS: 933 vs 299/s = 3.1x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
 // through all layers (detail/relu_mlp.hpp); the optimiser steps run on both lanes, the actor at
-// s' beside the actor at s, the actor backward beside the Q step. Two lanes give 1.45-1.65x
-// (CQL) and 1.4-1.75x (forward dynamics) here: two independent one-thread CQL processes side by
-// side each run 16-20% slower than one alone, so this machine itself caps two-core scaling near
-// 1.7x for these memory-heavy steps.
+// s' beside the actor at s, the actor backward beside the Q step. Two lanes give 1.84-1.95x
+// (CQL) and 1.95-2.0x (forward dynamics) in quiet minutes, 1.45-1.75x in loaded ones (then two
+// independent one-thread CQL processes side by side also run 16-20% slower than one alone).
 #include <benchmark/benchmark.h>
 
 #include <vector>

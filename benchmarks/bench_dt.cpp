@@ -12,19 +12,20 @@
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
 // Measured on a 2-core Xeon VM (AVX-512, FMA peak 207-215 GFLOP/s per core), float, Release,
-// native build (SYNTHRL_NATIVE); runs at 07:26, 07:50 and 07:53 UTC (speed drifts, see README.md
-// here):
+// native build (SYNTHRL_NATIVE); runs at 07:26, 07:50, 07:53 and 08:33 UTC (speed drifts, see
+// README.md here):
 //   BM_DtUpdate_Step/64/20/128/1    159-167 ms per update (6.0-6.3/s), 88-92 GFLOP/s
-//   BM_DtUpdate_Step/64/20/128/2    86-98 ms per update (10.2-11.6/s) in the 07:53 run, 98-105 ms
-//                                   (9.5-10.2/s) in the two others; 3.3-3.7x the 3.1/s reference
-//                                   (target >= 10/s). The serial part between the lanes (replica
-//                                   copy, gradient sum, clip, schedule) is 1.8 ms (was 4). The
-//                                   two lanes of this VM are not equally fast from minute to
-//                                   minute (two single-lane processes side by side: 84 and 114 ms)
-//                                   and a step waits for the slower one. Same run as PyTorch with
-//                                   OpenBLAS (scripts/bench-vs-torch, 07:51): 9.9 vs 4.8/s = 2.1x
+//   BM_DtUpdate_Step/64/20/128/2    82.5-82.6 ms per update (12.1/s, 1.95x from two lanes) at
+//                                   08:33; 86-105 ms (9.5-11.6/s) in the earlier runs; 3.1-3.9x
+//                                   the 3.1/s reference (target >= 10/s). The serial part between
+//                                   the lanes (replica copy, gradient sum, clip, schedule) is
+//                                   1.8 ms (was 4). The two lanes of this VM are not equally fast
+//                                   in loaded minutes (two single-lane processes side by side: 84
+//                                   and 114 ms) and a step waits for the slower one. Same run as
+//                                   PyTorch with OpenBLAS (scripts/bench-vs-torch, 08:34): 11.5
+//                                   vs 4.6/s = 2.5x
 //   BM_GptPretrain_Step/8/1024/128/1   0.58-0.63 s per update (102-116 GFLOP/s, 48-54% of one core)
-//   BM_GptPretrain_Step/64/1024/128/2  2.34-2.52 s per update (216-233 GFLOP/s = 51-55% of the
+//   BM_GptPretrain_Step/64/1024/128/2  2.30-2.52 s per update (216-237 GFLOP/s = 51-56% of the
 //                                      2-core peak; target 50%); 2.64 s (49%) at 07:26
 //   Profile of a 1-thread DT step: matrix products ~79% (109 GFLOP/s = 51% of peak in place:
 //   operands come from memory, the kernel alone reaches 87-90%), dropout ~5%, LayerNorm ~4%,
