@@ -235,8 +235,7 @@ class ReluMlp {
   // pass reuse it (no allocation once warm, whatever the last block's size).
   using BlockMap = Eigen::Map<Mat<T>>;
   static BlockMap block_of(Mat<T>& buf, Index n, Index cols) {
-    if (buf.cols() != cols) buf.resize(n, cols);
-    else if (buf.rows() < n) buf.resize(n, cols);
+    if (buf.cols() != cols || buf.rows() < n) buf.resize(n, cols);
     return {buf.data(), n, cols};
   }
 
@@ -285,13 +284,13 @@ class ReluMlp {
     for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
       if (!keeps(0)) layer_forward(0, r0, n);
-      BlockMap dz_top = block_of(dzb_.back(), n, h_.back().cols());
-      top(r0, n, gb, dz_top);
       for (std::size_t kk = h_.size(); kk-- > 0;) {
         Linear<T>& L = layers_[kk];
         const Index width = L.out_features();
         BlockMap dz = block_of(dzb_[kk], n, width);
-        if (kk + 1 < h_.size()) {
+        if (kk + 1 == h_.size()) {
+          top(r0, n, gb, dz);
+        } else {
           // dz = (dz_{k+1} W_{k+1}) * [h_k > 0]; db_k += rows [0, gb) of dz.
           const auto hk = rows_of(static_cast<std::ptrdiff_t>(kk), r0, n);
           const BlockMap above = block_of(dzb_[kk + 1], n, layers_[kk + 1].out_features());
