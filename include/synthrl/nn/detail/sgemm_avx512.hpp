@@ -151,17 +151,18 @@ inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float*
   }
 }
 
-/// One tile: rows [0, mr) of C (ldc) get alpha * sum_k A(r, k) Bp(k, :) (masked to m0|m1
-/// columns), added to C when `add`. Row-major A: A(r, k) at a[r lda + k]; column-major A:
-/// A(r, k) at a[k lda + r]; all 12 rows must be readable. Row-major A also prefetches, every
-/// 16 k, the lines at pf[r lda + k] of 12 rows (pf = nullptr: none).
-template <bool kRowMajorA, class Epi>
-inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c, Index ldc,
-                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add, const Epi& epi,
-                 Index row0, Index col0, bool last, const float* pf = nullptr) {
-  __m512 acc[kMr][2];
+/// acc (12 x 32) = sum_k A(r, k) Bp(k, :) over k < kc. Row-major A: A(r, k) at a[r lda + k];
+/// column-major A: A(r, k) at a[k lda + r]; all 12 rows must be readable. Row-major A also
+/// prefetches, every 16 k, the lines at pf[r lda + k] of 12 rows (pf = nullptr: none).
+/// Not inlined: with 24 accumulators, b0, b1 and the broadcast in flight the loop needs 27 of
+/// the 32 zmm registers, and inlined into a caller whose epilogue keeps vectors live, GCC
+/// spilled b1 to the stack (one extra load per FMA).
+template <bool kRowMajorA>
+[[gnu::noinline]] void accumulate(Index kc, const float* a, Index lda, const float* bp,
+                                  const float* pf, __m512 (&acc)[kMr][2]) {
+  __m512 s[kMr][2];
 #pragma GCC unroll 12
-  for (int r = 0; r < kMr; ++r) acc[r][0] = acc[r][1] = _mm512_setzero_ps();
+  for (int r = 0; r < kMr; ++r) s[r][0] = s[r][1] = _mm512_setzero_ps();
   if constexpr (kRowMajorA) {
     // Row 3t + u at base[t] + u lda (u = 0, 1, 2): four pointers and two offsets.
     const Index l1 = lda, l2 = 2 * lda;
@@ -179,8 +180,8 @@ inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c,
       for (int r = 0; r < kMr; ++r) {
         const Index o = r % 3 == 0 ? 0 : (r % 3 == 1 ? l1 : l2);
         const __m512 av = _mm512_set1_ps(base[r / 3][k + o]);
-        acc[r][0] = _mm512_fmadd_ps(av, b0, acc[r][0]);
-        acc[r][1] = _mm512_fmadd_ps(av, b1, acc[r][1]);
+        s[r][0] = _mm512_fmadd_ps(av, b0, s[r][0]);
+        s[r][1] = _mm512_fmadd_ps(av, b1, s[r][1]);
       }
     }
   } else {
@@ -190,11 +191,26 @@ inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c,
 #pragma GCC unroll 12
       for (int r = 0; r < kMr; ++r) {
         const __m512 av = _mm512_set1_ps(ak[r]);
-        acc[r][0] = _mm512_fmadd_ps(av, b0, acc[r][0]);
-        acc[r][1] = _mm512_fmadd_ps(av, b1, acc[r][1]);
+        s[r][0] = _mm512_fmadd_ps(av, b0, s[r][0]);
+        s[r][1] = _mm512_fmadd_ps(av, b1, s[r][1]);
       }
     }
   }
+#pragma GCC unroll 12
+  for (int r = 0; r < kMr; ++r) {
+    acc[r][0] = s[r][0];
+    acc[r][1] = s[r][1];
+  }
+}
+
+/// One tile: rows [0, mr) of C (ldc) get alpha * sum_k A(r, k) Bp(k, :) (masked to m0|m1
+/// columns; the sum as in accumulate()), added to C when `add`, then epi in the last K block.
+template <bool kRowMajorA, class Epi>
+inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c, Index ldc,
+                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add, const Epi& epi,
+                 Index row0, Index col0, bool last, const float* pf = nullptr) {
+  __m512 acc[kMr][2];
+  accumulate<kRowMajorA>(kc, a, lda, bp, pf, acc);
   const __m512 va = _mm512_set1_ps(alpha);
 #pragma GCC unroll 12
   for (int r = 0; r < kMr; ++r) {
