@@ -94,7 +94,7 @@ void BM_DtUpdate_Step(benchmark::State& state) {
   tc.threads = static_cast<int>(state.range(3));
   AdamW<float> opt = make_dt_optimizer(model, tc);
   DtTrainer<PretrainedDt<float>> trainer(model, opt, tc);
-  trainer.step(data);  // warm-up: sizes every buffer
+  for (int k = 0; k < 2; ++k) trainer.step(data);  // warm-up: buffers sized, pages touched
   for (auto _ : state) benchmark::DoNotOptimize(trainer.step(data));
   const double N = static_cast<double>(B * 3 * K);
   const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), 3.0 * static_cast<double>(K),
@@ -126,7 +126,7 @@ void BM_GptPretrain_Step(benchmark::State& state) {
   NextTokenTrainer<float> trainer(lm, opt, nc, paper_schedule(20000));
   TokenMat tok(B, T);
   for (Index i = 0; i < tok.size(); ++i) tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
-  trainer.step(tok);
+  for (int k = 0; k < 2; ++k) trainer.step(tok);  // warm-up: the second step still touches new pages
   for (auto _ : state) benchmark::DoNotOptimize(trainer.step(tok));
   const double N = static_cast<double>(B * T);
   const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), static_cast<double>(T),

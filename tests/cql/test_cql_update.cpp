@@ -362,3 +362,35 @@ TEST_CASE("ReluMlp: blocked passes over many rows equal the whole-matrix formula
     }
   }
 }
+
+TEST_CASE("ReluMlp: backward with the weight gradients on a second lane gives one lane's bits",
+          "[cql]") {
+  const std::vector<Index> shallow{9}, deep{64, 48, 5};
+  detail::TwoLane lanes(2);
+  for (const Index N : {200, 600}) {
+    const Index g = N * 53 / 60, dx_row0 = N / 2, dx_col0 = 4;
+    for (const Index out : {1, 3}) {
+      for (const auto* hidden : {&shallow, &deep}) {
+        CAPTURE(N, out, hidden->size());
+        Rng r1(5), r2(5), rng(6);
+        detail::ReluMlp<float> one(7, *hidden, out, r1), two(7, *hidden, out, r2);
+        Mat<float> x(N, 7), dy(N, out);
+        rng.fill_normal(x, 0.0, 1.0);
+        rng.fill_normal(dy, 0.0, 1.0);
+        for (auto* net : {&one, &two}) {
+          net->zero_grad();
+          net->forward(x);
+        }
+        one.backward(dy, g, dx_row0, dx_col0);
+        two.backward(dy, g, dx_row0, dx_col0, &lanes);
+        for (std::size_t k = 0; k <= hidden->size(); ++k) {
+          CAPTURE(k);
+          CHECK(one.layer(k).weight_grad() == two.layer(k).weight_grad());
+          CHECK(one.layer(k).bias_grad() == two.layer(k).bias_grad());
+          CHECK(one.layer(k).weight_grad().cwiseAbs().maxCoeff() > 0.0f);
+        }
+        CHECK(one.input_grad() == two.input_grad());
+      }
+    }
+  }
+}

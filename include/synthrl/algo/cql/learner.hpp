@@ -151,8 +151,9 @@ class CqlLearner {
 
   /// One full update (section 6.1 steps 1-8). Throws NumericalError on a non-finite loss
   /// *before* any parameter changes.
-  /// The actor's backward pass and its optimiser steps (alpha, policy) run on one lane while the
-  /// Q step and the soft target update run on the other: the three optimisers own disjoint
+  /// The actor's backward pass computes its weight gradients on the second lane beside its
+  /// input-side products; then its optimiser steps (alpha, policy) run on one lane while the Q
+  /// step and the soft target update run on the other: the three optimisers own disjoint
   /// parameters, so the result is that of compute_gradients() then apply_gradients().
   CqlStats update(const CqlBatch<T>& batch, const CqlNoise<T>& noise) {
     CqlStats st = critic_pass(batch, noise);
@@ -163,11 +164,9 @@ class CqlLearner {
                                std::to_string(st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2) +
                                "); parameters left unchanged");
     const detail::EigenSingleThread single;
+    actor_backward(&lanes_);
     lanes_.run(
-        [&] {
-          actor_backward();
-          step_actor_and_alpha();
-        },
+        [&] { step_actor_and_alpha(); },
         [&] {
           q_optimizer().step();
           soft_update_target(0);
@@ -339,11 +338,11 @@ class CqlLearner {
   }
 
   // Actor backward: dL_pi/da~ = -(1/B) sum_i sel_i dQ_i/da;  dL_pi/dlog pi = alpha / B.
-  void actor_backward() {
+  void actor_backward(detail::TwoLane* lanes = nullptr) {
     da_ = critic_[0].action_grad() + critic_[1].action_grad();
     dlogp_.setConstant(cfg_.batch, alpha_ / static_cast<T>(cfg_.batch));
     actor_.zero_grad();
-    actor_.backward(da_, dlogp_);
+    actor_.backward(da_, dlogp_, lanes);
   }
 
   void step_actor_and_alpha() {

@@ -4,7 +4,7 @@
 /// `run(f0, f1)` executes f0 on the calling thread and f1 on the worker, then waits; no
 /// allocation per call (the task is passed as a pointer plus a trampoline). An exception in
 /// either task is rethrown in the caller after both finished.
-/// Hand-over: a task generation counter in an atomic; each side spins for up to ~300 us before
+/// Hand-over: a task generation counter in an atomic; each side spins for up to kSpinMicros before
 /// sleeping on it (futex), so the many short tasks of one update are not delayed by wake-ups.
 /// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner, the pre-trainer and the DT trainer
 /// around each update) makes Eigen's own products single-threaded for that time and restores

@@ -18,6 +18,9 @@
 /// Both passes walk the rows in blocks of kBlockRows through every layer, so a block's
 /// activations and gradients stay in the core's cache between layers (a critic's 2816 x 256
 /// activations do not); each element is computed as in one product over all rows.
+/// Given two lanes (detail::TwoLane), backward computes each layer's weight gradient dW_k on
+/// the second lane while the first computes dz_{k-1} (or dx): both only read dz_k, so the
+/// result is that of one lane, bit for bit.
 
 #include <algorithm>
 #include <concepts>
@@ -25,6 +28,7 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/detail/gemm.hpp"
@@ -110,48 +114,51 @@ class ReluMlp {
 
   /// See the file comment. dy (N, out). grad_rows = g; input gradient for rows [dx_row0, N)
   /// and columns [dx_col0, in) goes to input_grad() ((N - dx_row0, in - dx_col0)); pass
-  /// dx_row0 = N to skip it.
+  /// dx_row0 = N to skip it. lanes: see the file comment (nullptr: one lane).
   void backward(const Eigen::Ref<const Mat<T>>& dy, Index grad_rows, Index dx_row0,
-                Index dx_col0) {
+                Index dx_col0, TwoLane* lanes = nullptr) {
     require_forwarded("ReluMlp::backward", y_);
     check_same_shape("ReluMlp::backward", "dy", dy, y_);
     check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
     if (L.out_features() == 1) {
-      backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
-        scalar_head_block(dy, r0, n, gb, dz);
-      });
+      backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+                      [&](Index r0, Index n, Index gb, BlockMap& dz) {
+                        scalar_head_block(dy, r0, n, gb, dz);
+                      });
       return;
     }
     const Mat<T>& hL = h_.back();
     L.weight_grad().noalias() += dy.topRows(grad_rows).transpose() * hL.topRows(grad_rows);
     add_row_sums(dy, grad_rows, L.bias_grad());
-    backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0);
+    backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0, lanes);
   }
 
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
   void backward_features(const Eigen::Ref<const Mat<T>>& dh, Index grad_rows, Index dx_row0,
-                         Index dx_col0) {
+                         Index dx_col0, TwoLane* lanes = nullptr) {
     require_forwarded("ReluMlp::backward_features", x_);
     check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
     check_rows("ReluMlp::backward_features", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
-      dz = dh.middleRows(r0, n);
-      top_gate(r0, gb).apply(dz);
-    });
+    backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+                    [&](Index r0, Index n, Index gb, BlockMap& dz) {
+                      dz = dh.middleRows(r0, n);
+                      top_gate(r0, gb).apply(dz);
+                    });
   }
 
   /// Back-propagates dh = dy W (dy (N, m), W (m, H_L): a head on the features) through the
   /// hidden layers, with dh formed inside the product (no copy, no extra pass).
   void backward_through(const Eigen::Ref<const Mat<T>>& dy, const Mat<T>& W, Index grad_rows,
-                        Index dx_row0, Index dx_col0) {
+                        Index dx_row0, Index dx_col0, TwoLane* lanes = nullptr) {
     require_forwarded("ReluMlp::backward_through", x_);
     check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
     check_cols("ReluMlp::backward_through", "W", W, feature_dim());
     check_rows("ReluMlp::backward_through", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, [&](Index r0, Index n, Index gb, BlockMap& dz) {
-      gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
-    });
+    backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+                    [&](Index r0, Index n, Index gb, BlockMap& dz) {
+                      gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
+                    });
   }
 
   const Mat<T>& input_grad() const { return dx_; }
@@ -276,36 +283,45 @@ class ReluMlp {
   // gradients and [dx_row0, N) for dx; blocks start at multiples of kBlockRows, so each weight
   // gradient adds its rows in the order (and the K blocks) of one product over rows [0, g).
   template <class Top>
-  void backward_blocks(Index grad_rows, Index dx_row0, Index dx_col0, Top&& top) {
+  void backward_blocks(Index grad_rows, Index dx_row0, Index dx_col0, TwoLane* lanes, Top&& top) {
     const Index N = x_.rows(), g = grad_rows;
     const Index end = dx_row0 < N ? N : g;
     const Index nc = in_features() - dx_col0;
     dx_.resize(N - dx_row0, nc);
     for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
+      const Index lo = std::max(r0, dx_row0), m = r0 + n - lo;  // dx rows of this block
       if (!keeps(0)) layer_forward(0, r0, n);
+      BlockMap top_dz = block_of(dzb_.back(), n, layers_[h_.size() - 1].out_features());
+      top(r0, n, gb, top_dz);
       for (std::size_t kk = h_.size(); kk-- > 0;) {
-        Linear<T>& L = layers_[kk];
-        const Index width = L.out_features();
-        BlockMap dz = block_of(dzb_[kk], n, width);
-        if (kk + 1 == h_.size()) {
-          top(r0, n, gb, dz);
+        const BlockMap dz = block_of(dzb_[kk], n, layers_[kk].out_features());  // dL/dz_kk
+        // dW_kk += rows [0, gb) of dz_kk^T h_{kk-1} (x for kk = 0).
+        const auto weight_grad = [&](GemmWorkspace<T>& ws) {
+          if (gb > 0)
+            gemm(ws, layers_[kk].weight_grad(), dz.topRows(gb).transpose(),
+                 rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb), T(1), true);
+        };
+        // dz_{kk-1} = (dz_kk W_kk) * [h_{kk-1} > 0], db_{kk-1} += its rows [0, gb); for kk = 0
+        // the input gradient of the block's rows [lo, r0 + n).
+        const auto below = [&] {
+          if (kk > 0) {
+            const Index width = layers_[kk - 1].out_features();
+            const auto h = rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, n);
+            gemm(ws_, block_of(dzb_[kk - 1], n, width), dz, layers_[kk].weight(), T(1), false,
+                 ReluGateSum<T>{{h.data(), width}, layers_[kk - 1].bias_grad().data(), gb});
+          } else if (m > 0) {
+            gemm(ws_, dx_.middleRows(lo - dx_row0, m), dz.middleRows(lo - r0, m),
+                 layers_[0].weight().rightCols(nc), T(1), false);
+          }
+        };
+        if (lanes != nullptr && lanes->lanes() == 2 && gb > 0 && (kk > 0 || m > 0)) {
+          lanes->run(below, [&] { weight_grad(ws_side_); });
         } else {
-          // dz = (dz_{k+1} W_{k+1}) * [h_k > 0]; db_k += rows [0, gb) of dz.
-          const auto hk = rows_of(static_cast<std::ptrdiff_t>(kk), r0, n);
-          const BlockMap above = block_of(dzb_[kk + 1], n, layers_[kk + 1].out_features());
-          gemm(ws_, dz, above, layers_[kk + 1].weight(), T(1), false,
-               ReluGateSum<T>{{hk.data(), width}, L.bias_grad().data(), gb});
+          weight_grad(ws_);
+          below();
         }
-        if (gb > 0)
-          gemm(ws_, L.weight_grad(), dz.topRows(gb).transpose(),
-               rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb), T(1), true);
       }
-      const Index lo = std::max(r0, dx_row0), m = r0 + n - lo;
-      if (m > 0)
-        gemm(ws_, dx_.middleRows(lo - dx_row0, m),
-             block_of(dzb_[0], n, layers_[0].out_features()).middleRows(lo - r0, m),
-             layers_[0].weight().rightCols(nc), T(1), false);
     }
   }
 
@@ -318,6 +334,7 @@ class ReluMlp {
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
   mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
+  GemmWorkspace<T> ws_side_;     // those of the weight gradients on a second lane
 };
 
 }  // namespace synthrl::detail
