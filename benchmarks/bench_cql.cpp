@@ -2,24 +2,26 @@
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.
-// Measured on a 2-core Xeon VM (AVX-512), native build, --benchmark_repetitions=3, runs between
-// 07:13 and 08:34 UTC; the machine's speed drifts by up to 1.5x from minute to minute (see
-// benchmarks/README.md):
-//   BM_CqlUpdate_Step/1/256        21.0-22.1 ms (45-48 updates/s); loaded minutes 22-34 ms
-//   BM_CqlUpdate_Step/2/256        10.9-11.5 ms (87-92 updates/s = 4.9-5.2x the 17.6/s reference;
-//                                  target >= 53) at 08:32; 13.6-17.9 ms (56-74/s) in loaded
-//                                  minutes before the lanes spun 2 ms. Same run as PyTorch with
-//                                  OpenBLAS (scripts/bench-vs-torch, 08:34): 86.2 vs 25.7/s = 3.35x
-//   BM_ForwardDynamics_Step/1/256  2.00-2.06 ms (485-501/s)
-//   BM_ForwardDynamics_Step/2/256  1.00-1.04 ms (963-1003/s: 100k pre-training updates in
-//                                  100-104 s; target 120 s) at 08:32; 1.18-1.47 ms in loaded
-//                                  minutes. Same run as PyTorch with OpenBLAS: 933 vs 299/s = 3.1x
+// Measured on a 2-core AMD EPYC VM (Zen 5, AVX-512, FMA peak 205-209 GFLOP/s per core), native
+// build, --benchmark_repetitions=3, 2026-12-17 06:43-06:46 UTC; the machine's speed drifts
+// from minute to minute (see benchmarks/README.md):
+//   BM_CqlUpdate_Step/1/256        16.8-17.1 ms (58-59 updates/s)
+//   BM_CqlUpdate_Step/2/256        10.5-11.0 ms (91-96 updates/s = 5.2-5.4x the 17.6/s
+//                                  reference; target >= 53); 9.0 ms (111/s) a minute earlier in
+//                                  scripts/bench-vs-torch, where PyTorch with OpenBLAS (its best
+//                                  setting, one thread) ran 23.4/s: 4.76x in the same run
+//   BM_ForwardDynamics_Step/1/256  1.88-2.08 ms (481-531/s)
+//   BM_ForwardDynamics_Step/2/256  0.90-0.97 ms (1028-1108/s: 100k pre-training updates in
+//                                  90-97 s; target 120 s). Same run as PyTorch: 1261 vs 285/s = 4.4x
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
-// through all layers (detail/relu_mlp.hpp); the optimiser steps run on both lanes, the actor at
-// s' beside the actor at s, the actor backward beside the Q step. Two lanes give 1.84-1.95x
-// (CQL) and 1.95-2.0x (forward dynamics) in quiet minutes, 1.45-1.75x in loaded ones (then two
-// independent one-thread CQL processes side by side also run 16-20% slower than one alone).
+// through all layers (detail/relu_mlp.hpp; 128-row blocks measured 1.0-1.2x slower); the
+// optimiser steps run on both lanes, the actor at s' beside the actor at s, the actor's weight
+// gradients beside its input-side products. Two lanes give 1.69-1.89x (CQL, separate processes
+// alternated; 1.56x in the loaded minute above) and 1.95-2.2x (forward dynamics).
+// Before the kernel's k loop became its own function (GCC had spilled a B register beside the
+// fused epilogues, one extra load per FMA) the CQL update took 23.3 ms on one thread and 12.2
+// ms on two, the forward-dynamics step 2.13 and 1.10 ms, in the same minutes on this machine.
 #include <benchmark/benchmark.h>
 
 #include <vector>

@@ -5,34 +5,33 @@
 //                                       Counter updates_per_s (target >= 10; PyTorch: 3.1).
 //   BM_GptPretrain_Step/B/T/C/threads   one next-token update of the 3-layer GPT LM (V = 100,
 //                                       tied head, transformers.AdamW); the paper: 64 x 1024.
-//                                       Counters seconds_per_update, GFLOPs, frac_peak_fma.
+//                                       Counters seconds_per_update, GFLOPs, frac_peak_fma
+//                                       (GFLOPs / (threads x peak_GFLOPs_per_core)).
 //   BM_DtFmaPeak                        register-blocked AVX-512/AVX2 FMA loop: one core's peak.
 // FLOPs are the dense products only: 2 N P_mm (forward) x 3 (forward + backward) for the
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
 // Threads: 2 = two lanes, each with a model replica on half the batch's sequences.
 //
-// Measured on a 2-core Xeon VM (AVX-512, FMA peak 207-215 GFLOP/s per core), float, Release,
-// native build (SYNTHRL_NATIVE); runs at 07:26, 07:50, 07:53 and 08:33 UTC (speed drifts, see
-// README.md here):
-//   BM_DtUpdate_Step/64/20/128/1    159-167 ms per update (6.0-6.3/s), 88-92 GFLOP/s
-//   BM_DtUpdate_Step/64/20/128/2    82.5-82.6 ms per update (12.1/s, 1.95x from two lanes) at
-//                                   08:33; 86-105 ms (9.5-11.6/s) in the earlier runs; 3.1-3.9x
-//                                   the 3.1/s reference (target >= 10/s). The serial part between
-//                                   the lanes (replica copy, gradient sum, clip, schedule) is
-//                                   1.8 ms (was 4). The two lanes of this VM are not equally fast
-//                                   in loaded minutes (two single-lane processes side by side: 84
-//                                   and 114 ms) and a step waits for the slower one. Same run as
-//                                   PyTorch with OpenBLAS (scripts/bench-vs-torch, 08:34): 11.5
-//                                   vs 4.6/s = 2.5x
-//   BM_GptPretrain_Step/8/1024/128/1   0.58-0.63 s per update (102-116 GFLOP/s, 48-54% of one core)
-//   BM_GptPretrain_Step/64/1024/128/2  2.30-2.52 s per update (216-237 GFLOP/s = 51-56% of the
-//                                      2-core peak; target 50%); 2.64 s (49%) at 07:26
-//   Profile of a 1-thread DT step: matrix products ~79% (109 GFLOP/s = 51% of peak in place:
-//   operands come from memory, the kernel alone reaches 87-90%), dropout ~5%, LayerNorm ~4%,
-//   the rest bias sums, residual adds and the optimiser. The paper's pre-training (20k updates
-//   of 64 x 1024 tokens) is therefore ~13 h of two cores here (80k updates: ~53 h); a Slurm
-//   array runs the cells side by side, each still ~13 h on two CPUs. Demos use scaled-down
-//   runs (examples/dt_pendulum.cpp: 400 updates of 8 x 256 tokens, C = 64, 2 layers).
+// Measured on a 2-core AMD EPYC VM (Zen 5, AVX-512, FMA peak 205-209 GFLOP/s per core), float,
+// Release, native build (SYNTHRL_NATIVE), --benchmark_repetitions=3, 2026-12-17 06:46 UTC
+// (speed drifts, see README.md here):
+//   BM_DtUpdate_Step/64/20/128/1    140-145 ms per update (6.9-7.1/s), 101-105 GFLOP/s
+//   BM_DtUpdate_Step/64/20/128/2    70-72 ms per update (13.8-14.3/s, 1.97x from two lanes;
+//                                   target >= 10/s); 17.3/s a minute earlier in
+//                                   scripts/bench-vs-torch, where PyTorch with OpenBLAS ran 3.0/s
+//                                   (its best setting): 5.8x in the same run. The serial part
+//                                   between the lanes (replica copy, gradient sum, clip,
+//                                   schedule) is ~1.8 ms; a step waits for the slower lane.
+//   BM_GptPretrain_Step/8/1024/128/1   0.51-0.52 s per update (132-134 GFLOP/s, 64% of one core)
+//   BM_GptPretrain_Step/64/1024/128/2  2.29-2.49 s per update (219-238 GFLOP/s = 53-57% of the
+//                                      2-core peak; target 50%)
+//   Before the GEMM kernel's k loop became its own function (GCC had spilled a B register beside
+//   the fused epilogues), in the same minutes: DT one thread 162-167 ms, two 72-74 ms; GPT
+//   8 x 1024 on one thread 0.56-0.72 s. On a 2-core Xeon VM earlier: DT 82.5 ms on two threads.
+//   The paper's pre-training (20k updates of 64 x 1024 tokens) is therefore ~13-14 h of two
+//   cores here (80k updates: ~53 h); a Slurm array runs the cells side by side, each still ~13 h
+//   on two CPUs. Demos use scaled-down runs (examples/dt_pendulum.cpp: 400 updates of 8 x 256
+//   tokens, C = 64, 2 layers).
 #include <benchmark/benchmark.h>
 
 #include "fma_peak.hpp"
@@ -137,7 +136,11 @@ void BM_GptPretrain_Step(benchmark::State& state) {
                                                                     benchmark::Counter::kInvert);
   const double gf = flops * 1e-9;
   state.counters["GFLOPs"] = benchmark::Counter(gf * it, benchmark::Counter::kIsRate);
-  state.counters["peak_GFLOPs_per_core"] = peak_gflops();
+  const double peak = peak_gflops();
+  state.counters["peak_GFLOPs_per_core"] = peak;
+  state.counters["frac_peak_fma"] =  // of the peak of the cores used
+      benchmark::Counter(gf * it / (peak * static_cast<double>(state.range(3))),
+                         benchmark::Counter::kIsRate);
   state.SetItemsProcessed(state.iterations() * B * T);
 }
 BENCHMARK(BM_GptPretrain_Step)
