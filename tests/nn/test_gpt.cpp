@@ -257,3 +257,37 @@ TEST_CASE("GptStack: dropout is deterministic per seed and off in eval mode", "[
   CHECK_THROWS_AS(gpt.forward(x, 3, 5), std::invalid_argument);
   CHECK_THROWS_AS(gpt.forward(x, 2, 5, TokenMat::Ones(5, 2)), std::invalid_argument);
 }
+
+TEST_CASE("CausalSelfAttention: repeated passes over several causal blocks equal a fresh module's",
+          "[nn][attention][dropout]") {
+  // T = 150 spans three 64-row causal blocks. Entries right of a query's block are cleared only
+  // when the buffers take their shape; every later pass must still see them as zero.
+  GptConfig cfg = tiny(8, 2, 1);
+  cfg.attn_pdrop = 0.3;
+  const Index B = 2, T = 150;
+  Rng init(7), noise(8);
+  CausalSelfAttention<double> reused(cfg, init);
+  reused.train(noise);
+  reused.forward(randn(2 * 40, 8, 1), 2, 40);  // another shape first
+  for (int pass = 0; pass < 3; ++pass) {
+    CAPTURE(pass);
+    const Mat<double> x = randn(B * T, 8, 10 + static_cast<std::uint64_t>(pass)),
+                      dy = randn(B * T, 8, 20 + static_cast<std::uint64_t>(pass));
+    Rng init2(7), noise2(8);
+    CausalSelfAttention<double> fresh(cfg, init2);
+    fresh.train(noise2);
+    const Rng::State s = noise.save();
+    noise2.restore(s);
+    reused.zero_grad();
+    const Mat<double> y = reused.forward(x, B, T);
+    CHECK(y == fresh.forward(x, B, T));
+    CHECK(reused.probabilities() == fresh.probabilities());
+    const Mat<double>& P = reused.probabilities();
+    for (Index r = 0; r < P.rows(); ++r) {
+      const Index i = r % T;
+      if (i + 1 < T) CHECK(P.row(r).tail(T - i - 1).cwiseAbs().maxCoeff() == 0.0);
+    }
+    CHECK(reused.backward(dy) == fresh.backward(dy));
+    CHECK(reused.c_attn().weight_grad() == fresh.c_attn().weight_grad());
+  }
+}

@@ -134,6 +134,19 @@ TEST_CASE("Dropout: the draw rule (32-bit halves, ceil(w/2) draws per row; causa
   CHECK(b.bits() == next_c);  // rows draw 1, 1, 2, 2 per block
   CHECK(y == att.cwiseProduct(mc));
   CHECK(y(0, 3) == 0.0);
+  // Again (the zero tails are then not rewritten), after a full-width pass, and again: each
+  // causal pass gives the fresh module's mask and output.
+  for (int pass = 0; pass < 3; ++pass) {
+    if (pass == 1) {
+      Rng f(9);
+      d.train(f);
+      d.forward(randn(12, 4, 8));
+    }
+    Rng g(6);
+    d.train(g);
+    CHECK(d.forward_causal(att) == y);
+    CHECK(d.mask() == mc);
+  }
   Rng c(6);
   d.train(c);
   CHECK_THROWS_AS(d.forward_causal(Mat<double>::Zero(10, 4)), InvalidArgument);  // not blocks of 4

@@ -125,7 +125,12 @@ class CausalSelfAttention {
 
  private:
   /// Query rows per causal block: rows [r0, r0 + kBlock) multiply keys [0, r0 + kBlock) only.
+  /// Zero beyond the blocks: entries (i, j >= block_end(i)) of att_ and of a Scratch's dP are
+  /// never written once the matrix has its shape (it is zeroed then), so each pass clears only
+  /// (i, (i, block_end(i))), which the block's product wrote (1/16 of the upper triangle at T =
+  /// 1024; the rest is never touched again).
   static constexpr Index kBlock = 64;
+  Index block_end(Index i) const { return std::min(T_, (i / kBlock + 1) * kBlock); }
   using Stride = Eigen::OuterStride<>;
   using Strided = Eigen::Map<Mat<T>, 0, Stride>;
   using CStrided = Eigen::Map<const Mat<T>, 0, Stride>;
@@ -194,7 +199,7 @@ class CausalSelfAttention {
         s = (s - mx).exp();
       }
       s /= s.sum();
-      S.row(i).tail(L - i - 1).setZero();
+      S.row(i).segment(i + 1, block_end(i) - i - 1).setZero();  // the product wrote them
     }
   }
 
@@ -221,7 +226,7 @@ class CausalSelfAttention {
     Strided dq = head_of(dqkv_, b, h, 0), dk = head_of(dqkv_, b, h, 1),
             dv = head_of(dqkv_, b, h, 2);
     const auto p = att_.middleRows(a0, L);
-    sc.dP.resize(L, L);
+    if (sc.dP.rows() != L || sc.dP.cols() != L) sc.dP.setZero(L, L);  // see zero_beyond_blocks
     dv.setZero();
     for (Index i0 = 0; i0 < L; i0 += kBlock) {
       const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
@@ -237,7 +242,7 @@ class CausalSelfAttention {
       const auto pi = p.row(i).head(i + 1);
       const T dot = pi.dot(dpi);
       dpi.array() = scale * pi.array() * (dpi.array() - dot);
-      sc.dP.row(i).tail(L - i - 1).setZero();
+      sc.dP.row(i).segment(i + 1, block_end(i) - i - 1).setZero();
     }
     dk.setZero();
     for (Index i0 = 0; i0 < L; i0 += kBlock) {
@@ -262,7 +267,7 @@ class CausalSelfAttention {
     B_ = B;
     T_ = L;
     const Mat<T>& qkv = c_attn_.forward(x);  // (B*T, 3C)
-    att_.resize(B * H_ * L, L);
+    if (att_.rows() != B * H_ * L || att_.cols() != L) att_.setZero(B * H_ * L, L);
     Y_.resize(B * L, C_);
     [[maybe_unused]] const int threads = prepare_scratch();
     const Index items = B * H_;

@@ -96,6 +96,7 @@ class Dropout {
     if (!active()) {
       y_ = x;
       used_mask_ = false;
+      zero_tails_ = 0;
       return y_;
     }
     const Index R = x.rows(), C = x.cols();
@@ -111,6 +112,10 @@ class Dropout {
     const T scale = static_cast<T>(1.0 / (1.0 - p_));
     const auto threshold = static_cast<std::uint64_t>(std::ceil(p_ * 4294967296.0));  // p 2^32
     if (lane_.before > 0) rng_->discard(static_cast<std::uint64_t>(lane_.before) * per);
+    // Entries right of each row's width are zero; the last causal forward of this shape left
+    // them so (nothing else writes mask_ or y_ but forward), so they need not be written again.
+    const bool tails_zero = block > 0 && zero_tails_ == block && mask_.rows() == R &&
+                            mask_.cols() == C && y_.rows() == R && y_.cols() == C;
     mask_.resize(R, C);
     y_.resize(R, C);
     std::uint64_t bits[256];
@@ -128,9 +133,12 @@ class Dropout {
           y[j0 + j] = xr[j0 + j] * m[j0 + j];
         }
       }
-      std::fill(m + w, m + C, T(0));
-      std::fill(y + w, y + C, T(0));
+      if (!tails_zero) {
+        std::fill(m + w, m + C, T(0));
+        std::fill(y + w, y + C, T(0));
+      }
     }
+    zero_tails_ = block;
     if (lane_.after > 0) rng_->discard(static_cast<std::uint64_t>(lane_.after) * per);
     used_mask_ = true;
     return y_;
@@ -140,6 +148,7 @@ class Dropout {
   Rng* rng_ = nullptr;
   SequenceLane lane_;
   bool used_mask_ = false;
+  Index zero_tails_ = 0;  // block of the last forward when its tails are zero (0: not known)
   Mat<T> mask_, y_, dx_;  // (N, C)
 };
 
