@@ -24,7 +24,9 @@
 //                                   schedule) is ~1.8 ms; a step waits for the slower lane.
 //   BM_GptPretrain_Step/8/1024/128/1   0.51-0.52 s per update (132-134 GFLOP/s, 64% of one core)
 //   BM_GptPretrain_Step/64/1024/128/2  2.29-2.49 s per update (219-238 GFLOP/s = 53-57% of the
-//                                      2-core peak; target 50%)
+//                                      2-core peak; target 50%); 2.20 s (249 GFLOP/s, 62%) at 08:08
+//                                      after causal attention stopped re-zeroing what it never
+//                                      writes (alternated two-lane runs: 2.21 -> 2.06 s mean)
 //   Before the GEMM kernel's k loop became its own function (GCC had spilled a B register beside
 //   the fused epilogues), in the same minutes: DT one thread 162-167 ms, two 72-74 ms; GPT
 //   8 x 1024 on one thread 0.56-0.72 s. On a 2-core Xeon VM earlier: DT 82.5 ms on two threads.

@@ -127,8 +127,8 @@ class CausalSelfAttention {
   /// Query rows per causal block: rows [r0, r0 + kBlock) multiply keys [0, r0 + kBlock) only.
   /// Zero beyond the blocks: entries (i, j >= block_end(i)) of att_ and of a Scratch's dP are
   /// never written once the matrix has its shape (it is zeroed then), so each pass clears only
-  /// (i, (i, block_end(i))), which the block's product wrote (1/16 of the upper triangle at T =
-  /// 1024; the rest is never touched again).
+  /// the entries (i, j), i < j < block_end(i), which the block's product wrote (at T = 1024 a
+  /// 1/16 of the upper triangle; the rest is never touched again).
   static constexpr Index kBlock = 64;
   Index block_end(Index i) const { return std::min(T_, (i / kBlock + 1) * kBlock); }
   using Stride = Eigen::OuterStride<>;
@@ -226,7 +226,7 @@ class CausalSelfAttention {
     Strided dq = head_of(dqkv_, b, h, 0), dk = head_of(dqkv_, b, h, 1),
             dv = head_of(dqkv_, b, h, 2);
     const auto p = att_.middleRows(a0, L);
-    if (sc.dP.rows() != L || sc.dP.cols() != L) sc.dP.setZero(L, L);  // see zero_beyond_blocks
+    if (sc.dP.rows() != L || sc.dP.cols() != L) sc.dP.setZero(L, L);  // see block_end
     dv.setZero();
     for (Index i0 = 0; i0 < L; i0 += kBlock) {
       const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
