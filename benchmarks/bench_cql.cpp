@@ -24,10 +24,13 @@
 // ms on two, the forward-dynamics step 2.13 and 1.10 ms, in the same minutes on this machine.
 #include <benchmark/benchmark.h>
 
+#include <optional>
 #include <vector>
 
 #include "synthrl/algo/cql/learner.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
+#include "fma_peak.hpp"
+#include "lane_speedup.hpp"
 
 using namespace synthrl;
 
@@ -42,57 +45,98 @@ CqlConfig paper_config(int threads, Index hidden) {
   return c;
 }
 
+// One learner with its fixed minibatch; step() draws the update's noise and updates.
+struct CqlUpdateCase {
+  explicit CqlUpdateCase(const CqlConfig& cfg) : rng(0), learner(cfg, rng) {
+    learner.set_q_max(100.0);
+    batch.resize(cfg.batch, cfg.obs_dim, cfg.act_dim);
+    rng.fill_normal(batch.obs, 0.0, 1.0);
+    rng.fill_normal(batch.next_obs, 0.0, 1.0);
+    rng.fill_uniform(batch.act, -0.999, 0.999);
+    for (Index i = 0; i < cfg.batch; ++i) {
+      batch.rew(i) = static_cast<float>(rng.uniform());
+      batch.done(i) = 0;
+    }
+    noise.resize(cfg.batch, cfg.act_dim, cfg.cql_n_actions);
+    for (int k = 0; k < 3; ++k) step();  // warm up: buffers sized
+  }
+  double step() {
+    noise.draw(rng);  // part of a real update
+    return learner.update(batch, noise).qf1_loss;
+  }
+  Rng rng;
+  CqlLearner<float> learner;
+  CqlBatch<float> batch;
+  CqlNoise<float> noise;
+};
+
+template <class T>
+bool same_learners(CqlLearner<T>& a, CqlLearner<T>& b) {
+  return bench::same_params<T>(a.critic(0), b.critic(0)) && bench::same_params<T>(a.critic(1), b.critic(1)) &&
+         bench::same_params<T>(a.actor(), b.actor()) && bench::same_params<T>(a.log_alpha(), b.log_alpha());
+}
+
 void BM_CqlUpdate_Step(benchmark::State& state) {
-  const CqlConfig cfg = paper_config(static_cast<int>(state.range(0)), state.range(1));
-  Rng rng(0);
-  CqlLearner<float> L(cfg, rng);
-  L.set_q_max(100.0);
-  CqlBatch<float> b;
-  b.resize(cfg.batch, cfg.obs_dim, cfg.act_dim);
-  rng.fill_normal(b.obs, 0.0, 1.0);
-  rng.fill_normal(b.next_obs, 0.0, 1.0);
-  rng.fill_uniform(b.act, -0.999, 0.999);
-  for (Index i = 0; i < cfg.batch; ++i) {
-    b.rew(i) = static_cast<float>(rng.uniform());
-    b.done(i) = 0;
-  }
-  CqlNoise<float> nz;
-  nz.resize(cfg.batch, cfg.act_dim, cfg.cql_n_actions);
-  for (int k = 0; k < 3; ++k) {  // warm up: buffers sized
-    nz.draw(rng);
-    L.update(b, nz);
-  }
-  for (auto _ : state) {
-    nz.draw(rng);  // part of a real update
-    const CqlStats st = L.update(b, nz);
-    benchmark::DoNotOptimize(st.qf1_loss);
-  }
+  CqlUpdateCase c(paper_config(static_cast<int>(state.range(0)), state.range(1)));
+  for (auto _ : state) benchmark::DoNotOptimize(c.step());
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_CqlUpdate_Step)->Args({1, 256})->Args({2, 256})->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void BM_ForwardDynamics_Step(benchmark::State& state) {
-  const CqlConfig cfg = paper_config(static_cast<int>(state.range(0)), state.range(1));
-  Rng rng(0);
-  CqlLearner<float> L(cfg, rng);
-  const Index N = 100000, S = 100, A = 100;
-  std::vector<std::int32_t> s(N), a(N), s2(N);
-  for (Index i = 0; i < N; ++i) {
-    s[i] = static_cast<std::int32_t>(rng.below(S));
-    a[i] = static_cast<std::int32_t>(rng.below(A));
-    s2[i] = static_cast<std::int32_t>(rng.below(S));
+// Forward-dynamics pre-training of a learner's critics on a synthetic MDP's 100k transitions.
+struct ForwardDynamicsCase {
+  static constexpr Index N = 100000, S = 100, A = 100;
+  explicit ForwardDynamicsCase(const CqlConfig& cfg)
+      : rng(0), learner(cfg, rng), s(N), a(N), s2(N), st(S, cfg.obs_dim), at(A, cfg.act_dim) {
+    for (Index i = 0; i < N; ++i) {
+      s[i] = static_cast<std::int32_t>(rng.below(S));
+      a[i] = static_cast<std::int32_t>(rng.below(A));
+      s2[i] = static_cast<std::int32_t>(rng.below(S));
+    }
+    rng.fill_uniform(st, -1.0, 1.0);
+    rng.fill_uniform(at, -1.0, 1.0);
+    ForwardDynamicsConfig pc;
+    pc.threads = cfg.threads;
+    pre.emplace(learner.critic(0), learner.critic(1), learner.q_optimizer(),
+                IndexedTransitions{s, a, s2, &st, &at}, pc);
+    for (int k = 0; k < 3; ++k) step();
   }
-  Mat<float> st(S, cfg.obs_dim), at(A, cfg.act_dim);
-  rng.fill_uniform(st, -1.0, 1.0);
-  rng.fill_uniform(at, -1.0, 1.0);
-  ForwardDynamicsConfig pc;
-  pc.threads = cfg.threads;
-  ForwardDynamicsPretrainer<float> pre(L.critic(0), L.critic(1), L.q_optimizer(),
-                                       {s, a, s2, &st, &at}, pc);
-  for (int k = 0; k < 3; ++k) pre.step();
-  for (auto _ : state) benchmark::DoNotOptimize(pre.step());
+  double step() { return pre->step(); }
+  Rng rng;
+  CqlLearner<float> learner;
+  std::vector<std::int32_t> s, a, s2;
+  Mat<float> st, at;
+  std::optional<ForwardDynamicsPretrainer<float>> pre;
+};
+
+void BM_ForwardDynamics_Step(benchmark::State& state) {
+  ForwardDynamicsCase c(paper_config(static_cast<int>(state.range(0)), state.range(1)));
+  for (auto _ : state) benchmark::DoNotOptimize(c.step());
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_ForwardDynamics_Step)->Args({1, 256})->Args({2, 256})->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// One- and two-lane copies and a pair of one-lane copies in one run (lane_speedup.hpp):
+// counters speedup, ceiling and of_ceiling.
+void BM_CqlUpdate_LaneSpeedup(benchmark::State& state) {
+  bench::set_threads(state, 1);  // the one-lane copy: Eigen's own products on one thread too
+  CqlUpdateCase one(paper_config(1, 256)), other(paper_config(1, 256)), two(paper_config(2, 256));
+  bench::lane_speedup(
+      state, 8, [&] { benchmark::DoNotOptimize(one.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); }, [&] { benchmark::DoNotOptimize(two.step()); },
+      [&] { return same_learners(other.learner, two.learner); });
+}
+BENCHMARK(BM_CqlUpdate_LaneSpeedup)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ForwardDynamics_LaneSpeedup(benchmark::State& state) {
+  bench::set_threads(state, 1);
+  ForwardDynamicsCase one(paper_config(1, 256)), other(paper_config(1, 256)),
+      two(paper_config(2, 256));
+  bench::lane_speedup(
+      state, 50, [&] { benchmark::DoNotOptimize(one.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); }, [&] { benchmark::DoNotOptimize(two.step()); },
+      [&] { return same_learners(other.learner, two.learner); });
+}
+BENCHMARK(BM_ForwardDynamics_LaneSpeedup)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

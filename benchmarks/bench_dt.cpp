@@ -37,6 +37,7 @@
 #include <benchmark/benchmark.h>
 
 #include "fma_peak.hpp"
+#include "lane_speedup.hpp"
 #include <immintrin.h>
 
 #include <chrono>
@@ -77,26 +78,44 @@ DtTrajectories<float> random_data(Index S, Index A, Index episodes, Index len) {
   return DtTrajectories<float>(obs, act, rew, term, tout, 1000.0);
 }
 
+// A Decision Transformer with its trainer at the paper's sizes (3 layers, 1 head, state 17,
+// action 6) on random trajectories.
+struct DtCase {
+  DtCase(Index B, Index K, Index C, int threads)
+      : data(random_data(17, 6, 100, 1000)), rng(1), model(model_config(C), rng),
+        opt(make_dt_optimizer(model, train_config(B, K, threads))),
+        trainer(model, opt, train_config(B, K, threads)) {
+    for (int k = 0; k < 2; ++k) step();  // warm-up: buffers sized, pages touched
+  }
+  static DtModelConfig model_config(Index C) {
+    DtModelConfig mc;
+    mc.state_dim = 17;
+    mc.act_dim = 6;
+    mc.max_timestep = 1024;
+    mc.gpt.n_embd = C;
+    mc.gpt.n_inner = 4 * C;
+    return mc;
+  }
+  static DtTrainConfig train_config(Index B, Index K, int threads) {
+    DtTrainConfig tc;
+    tc.batch = B;
+    tc.context = K;
+    tc.threads = threads;
+    return tc;
+  }
+  double step() { return trainer.step(data); }
+  DtTrajectories<float> data;
+  Rng rng;
+  PretrainedDt<float> model;
+  AdamW<float> opt;
+  DtTrainer<PretrainedDt<float>> trainer;
+};
+
 void BM_DtUpdate_Step(benchmark::State& state) {
   const Index B = state.range(0), K = state.range(1), C = state.range(2);
   set_threads(state, static_cast<int>(state.range(3)));
-  const DtTrajectories<float> data = random_data(17, 6, 100, 1000);
-  DtModelConfig mc;
-  mc.state_dim = 17;
-  mc.act_dim = 6;
-  mc.max_timestep = 1024;
-  mc.gpt.n_embd = C;
-  mc.gpt.n_inner = 4 * C;
-  Rng rng(1);
-  PretrainedDt<float> model(mc, rng);
-  DtTrainConfig tc;
-  tc.batch = B;
-  tc.context = K;
-  tc.threads = static_cast<int>(state.range(3));
-  AdamW<float> opt = make_dt_optimizer(model, tc);
-  DtTrainer<PretrainedDt<float>> trainer(model, opt, tc);
-  for (int k = 0; k < 2; ++k) trainer.step(data);  // warm-up: buffers sized, pages touched
-  for (auto _ : state) benchmark::DoNotOptimize(trainer.step(data));
+  DtCase c(B, K, C, static_cast<int>(state.range(3)));
+  for (auto _ : state) benchmark::DoNotOptimize(c.step());
   const double N = static_cast<double>(B * 3 * K);
   const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), 3.0 * static_cast<double>(K),
                                                   static_cast<double>(C), 3, 4.0 * static_cast<double>(C)));
@@ -112,23 +131,39 @@ BENCHMARK(BM_DtUpdate_Step)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The 3-layer GPT LM (V = 100, tied head) with its next-token trainer on fixed random tokens.
+struct GptCase {
+  GptCase(Index B, Index T, Index C, int threads)
+      : rng(2), lm(lm_config(T, C), rng), opt(make_pretrain_optimizer(lm, pretrain_config(threads))),
+        trainer(lm, opt, pretrain_config(threads), paper_schedule(20000)), tok(B, T) {
+    for (Index i = 0; i < tok.size(); ++i) tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
+    for (int k = 0; k < 2; ++k) step();  // warm-up: the second step still touches new pages
+  }
+  static GptLmConfig lm_config(Index T, Index C) {
+    GptLmConfig lc;
+    lc.vocab = 100;
+    lc.positions = T;
+    lc.gpt.n_embd = C;
+    return lc;
+  }
+  static NextTokenConfig pretrain_config(int threads) {
+    NextTokenConfig nc;
+    nc.threads = threads;
+    return nc;
+  }
+  double step() { return trainer.step(tok); }
+  Rng rng;
+  GptLm<float> lm;
+  AdamW<float> opt;
+  NextTokenTrainer<float> trainer;
+  TokenMat tok;
+};
+
 void BM_GptPretrain_Step(benchmark::State& state) {
   const Index B = state.range(0), T = state.range(1), C = state.range(2);
   set_threads(state, static_cast<int>(state.range(3)));
-  GptLmConfig lc;
-  lc.vocab = 100;
-  lc.positions = T;
-  lc.gpt.n_embd = C;
-  Rng rng(2);
-  GptLm<float> lm(lc, rng);
-  NextTokenConfig nc;
-  nc.threads = static_cast<int>(state.range(3));
-  AdamW<float> opt = make_pretrain_optimizer(lm, nc);
-  NextTokenTrainer<float> trainer(lm, opt, nc, paper_schedule(20000));
-  TokenMat tok(B, T);
-  for (Index i = 0; i < tok.size(); ++i) tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
-  for (int k = 0; k < 2; ++k) trainer.step(tok);  // warm-up: the second step still touches new pages
-  for (auto _ : state) benchmark::DoNotOptimize(trainer.step(tok));
+  GptCase c(B, T, C, static_cast<int>(state.range(3)));
+  for (auto _ : state) benchmark::DoNotOptimize(c.step());
   const double N = static_cast<double>(B * T);
   const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), static_cast<double>(T),
                                                   static_cast<double>(C), 3, 4.0 * static_cast<double>(C)) +
@@ -151,6 +186,27 @@ BENCHMARK(BM_GptPretrain_Step)
     ->Iterations(2)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
+
+// One- and two-lane copies and a pair of one-lane copies in one run (lane_speedup.hpp):
+// counters speedup, ceiling and of_ceiling.
+void BM_DtUpdate_LaneSpeedup(benchmark::State& state) {
+  set_threads(state, 1);  // the one-lane copy: Eigen's own products on one thread too
+  DtCase one(64, 20, 128, 1), other(64, 20, 128, 1), two(64, 20, 128, 2);
+  bench::lane_speedup(state, 4, [&] { benchmark::DoNotOptimize(one.step()); },
+                      [&] { benchmark::DoNotOptimize(other.step()); },
+                      [&] { benchmark::DoNotOptimize(two.step()); });
+}
+BENCHMARK(BM_DtUpdate_LaneSpeedup)->Iterations(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_GptPretrain_LaneSpeedup(benchmark::State& state) {
+  set_threads(state, 1);
+  const Index B = state.range(0);
+  GptCase one(B, 1024, 128, 1), other(B, 1024, 128, 1), two(B, 1024, 128, 2);
+  bench::lane_speedup(state, 1, [&] { benchmark::DoNotOptimize(one.step()); },
+                      [&] { benchmark::DoNotOptimize(other.step()); },
+                      [&] { benchmark::DoNotOptimize(two.step()); });
+}
+BENCHMARK(BM_GptPretrain_LaneSpeedup)->Arg(16)->Arg(64)->Iterations(2)->Unit(benchmark::kSecond)->UseRealTime();
 
 void BM_DtFmaPeak(benchmark::State& state) {
   double f = 0;

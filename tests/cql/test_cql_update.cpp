@@ -363,33 +363,57 @@ TEST_CASE("ReluMlp: blocked passes over many rows equal the whole-matrix formula
   }
 }
 
-TEST_CASE("ReluMlp: backward with the weight gradients on a second lane gives one lane's bits",
+TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane give one lane's bits",
           "[cql]") {
+  // Three set-ups against a network run on one lane without a side: (a) the other lane serves
+  // from the start (a phase with one task), (b) each lane runs one network and helps the other
+  // when done, (c) a side without a second lane (every piece runs in place).
   const std::vector<Index> shallow{9}, deep{64, 48, 5};
-  detail::TwoLane lanes(2);
-  for (const Index N : {200, 600}) {
+  detail::TwoLane two_lanes(2), one_lane(1);
+  detail::LaneHelp help;
+  for (const Index N : {200, 600, 1100}) {
     const Index g = N * 53 / 60, dx_row0 = N / 2, dx_col0 = 4;
     for (const Index out : {1, 3}) {
       for (const auto* hidden : {&shallow, &deep}) {
         CAPTURE(N, out, hidden->size());
-        Rng r1(5), r2(5), rng(6);
-        detail::ReluMlp<float> one(7, *hidden, out, r1), two(7, *hidden, out, r2);
+        Rng r0(5), r1(5), r2(5), r3(5), rng(6);
+        detail::ReluMlp<float> ref(7, *hidden, out, r0), a(7, *hidden, out, r1),
+            b(7, *hidden, out, r2), c(7, *hidden, out, r3);
         Mat<float> x(N, 7), dy(N, out);
         rng.fill_normal(x, 0.0, 1.0);
         rng.fill_normal(dy, 0.0, 1.0);
-        for (auto* net : {&one, &two}) {
-          net->zero_grad();
-          net->forward(x);
+        for (auto* net : {&ref, &a, &b, &c}) net->zero_grad();
+        ref.forward(x);
+        ref.backward(dy, g, dx_row0, dx_col0);
+        help.run(two_lanes, [&](auto& side) { a.forward(x, &side); }, [](auto&) {});
+        help.run(two_lanes, [&](auto& side) { a.backward(dy, g, dx_row0, dx_col0, &side); },
+                 [](auto&) {});
+        help.run(
+            two_lanes, [&](auto& side) { b.forward(x, &side); },
+            [&](auto& side) { c.forward(x, &side); });
+        help.run(
+            two_lanes, [&](auto& side) { b.backward(dy, g, dx_row0, dx_col0, &side); },
+            [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); });
+        for (auto* net : {&a, &b, &c}) {
+          CHECK(ref.output() == net->output());
+          for (std::size_t k = 0; k <= hidden->size(); ++k) {
+            CAPTURE(k);
+            CHECK(ref.layer(k).weight_grad() == net->layer(k).weight_grad());
+            CHECK(ref.layer(k).bias_grad() == net->layer(k).bias_grad());
+          }
+          CHECK(ref.input_grad() == net->input_grad());
         }
-        one.backward(dy, g, dx_row0, dx_col0);
-        two.backward(dy, g, dx_row0, dx_col0, &lanes);
+        c.zero_grad();
+        help.run(one_lane, [&](auto& side) { c.forward(x, &side); }, [](auto&) {});
+        help.run(one_lane, [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); },
+                 [](auto&) {});
+        CHECK(ref.output() == c.output());
         for (std::size_t k = 0; k <= hidden->size(); ++k) {
           CAPTURE(k);
-          CHECK(one.layer(k).weight_grad() == two.layer(k).weight_grad());
-          CHECK(one.layer(k).bias_grad() == two.layer(k).bias_grad());
-          CHECK(one.layer(k).weight_grad().cwiseAbs().maxCoeff() > 0.0f);
+          CHECK(ref.layer(k).weight_grad() == c.layer(k).weight_grad());
+          CHECK(ref.layer(k).weight_grad().cwiseAbs().maxCoeff() > 0.0f);
         }
-        CHECK(one.input_grad() == two.input_grad());
+        CHECK(ref.input_grad() == c.input_grad());
       }
     }
   }

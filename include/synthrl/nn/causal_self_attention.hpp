@@ -125,10 +125,10 @@ class CausalSelfAttention {
 
  private:
   /// Query rows per causal block: rows [r0, r0 + kBlock) multiply keys [0, r0 + kBlock) only.
-  /// Zero beyond the blocks: entries (i, j >= block_end(i)) of att_ and of a Scratch's dP are
-  /// never written once the matrix has its shape (it is zeroed then), so each pass clears only
-  /// the entries (i, j), i < j < block_end(i), which the block's product wrote (at T = 1024 a
-  /// 1/16 of the upper triangle; the rest is never touched again).
+  /// Zero beyond the blocks: entries (i, j >= block_end(i)) of att_ are never written once the
+  /// matrix has its shape (it is zeroed then), so each pass clears only the entries (i, j),
+  /// i < j < block_end(i), which the block's product wrote (at T = 1024 a 1/16 of the upper
+  /// triangle; the rest is never touched again).
   static constexpr Index kBlock = 64;
   Index block_end(Index i) const { return std::min(T_, (i / kBlock + 1) * kBlock); }
   using Stride = Eigen::OuterStride<>;
@@ -138,7 +138,7 @@ class CausalSelfAttention {
   /// Per-thread buffers of the (sequence, head) loops.
   struct Scratch {
     detail::GemmWorkspace<T> ws;  // GEMM packing buffers
-    Mat<T> dP;                    // (T, T) dPd, then dS
+    Mat<T> dP;                    // (kBlock, T) dPd, then dS, of one block of query rows
     RowVec<T> pad, keep;          // (1, T) key mask: additive (0 / -inf), factor (1 / 0)
   };
 
@@ -226,28 +226,26 @@ class CausalSelfAttention {
     Strided dq = head_of(dqkv_, b, h, 0), dk = head_of(dqkv_, b, h, 1),
             dv = head_of(dqkv_, b, h, 2);
     const auto p = att_.middleRows(a0, L);
-    if (sc.dP.rows() != L || sc.dP.cols() != L) sc.dP.setZero(L, L);  // see block_end
+    if (sc.dP.rows() != kBlock || sc.dP.cols() != L) sc.dP.resize(kBlock, L);
     dv.setZero();
+    dk.setZero();
+    // One pass over blocks of query rows [i0, i1) (keys [0, i1)): the block's dPd and dS stay
+    // in cache (kBlock x T) between their products. dV and dK add the blocks in row order.
     for (Index i0 = 0; i0 < L; i0 += kBlock) {
       const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
+      auto ds = sc.dP.topLeftCorner(n, i1);
       detail::gemm(sc.ws, dv.topRows(i1), Pd.block(a0 + i0, 0, n, i1).transpose(),
                    dy.middleRows(i0, n), T(1), true);
-      // dPd rows [i0, i1), keys [0, i1); entries above the diagonal are cleared below.
-      detail::gemm(sc.ws, sc.dP.block(i0, 0, n, i1), dy.middleRows(i0, n),
-                   v.topRows(i1).transpose(), T(1), false);
-    }
-    for (Index i = 0; i < L; ++i) {
-      auto dpi = sc.dP.row(i).head(i + 1);
-      if (att_dropped_) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
-      const auto pi = p.row(i).head(i + 1);
-      const T dot = pi.dot(dpi);
-      dpi.array() = scale * pi.array() * (dpi.array() - dot);
-      sc.dP.row(i).segment(i + 1, block_end(i) - i - 1).setZero();
-    }
-    dk.setZero();
-    for (Index i0 = 0; i0 < L; i0 += kBlock) {
-      const Index i1 = std::min(L, i0 + kBlock), n = i1 - i0;
-      const auto ds = sc.dP.block(i0, 0, n, i1);
+      detail::gemm(sc.ws, ds, dy.middleRows(i0, n), v.topRows(i1).transpose(), T(1), false);
+      for (Index r = 0; r < n; ++r) {
+        const Index i = i0 + r;
+        auto dpi = ds.row(r).head(i + 1);
+        if (att_dropped_) dpi.array() *= attn_drop_.mask().row(a0 + i).head(i + 1).array();
+        const auto pi = p.row(i).head(i + 1);
+        const T dot = pi.dot(dpi);
+        dpi.array() = scale * pi.array() * (dpi.array() - dot);
+        ds.row(r).segment(i + 1, i1 - i - 1).setZero();  // above the diagonal: dS = 0
+      }
       detail::gemm(sc.ws, dq.middleRows(i0, n), ds, k.topRows(i1), T(1), false);
       detail::gemm(sc.ws, dk.topRows(i1), ds.transpose(), q.middleRows(i0, n), T(1), true);
     }

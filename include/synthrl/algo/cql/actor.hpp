@@ -90,10 +90,11 @@ class CqlActor {
     repeat(d.mean, d.log_std, eps, s.rep_mean, s.rep_log_std, s.tg, action, logp);
   }
 
-  /// Gradients of the last sample(): da (N, A), dlogp (N). Adds into every parameter. With two
-  /// lanes the weight gradients run beside the input-side products (same bits as one lane).
+  /// Gradients of the last sample(): da (N, A), dlogp (N). Adds into every parameter. Given a
+  /// LaneHelp side, the weight gradients may run on the other lane beside the input-side
+  /// products (same bits as one lane).
   void backward(const Eigen::Ref<const Mat<T>>& da, const Eigen::Ref<const Vec<T>>& dlogp,
-                detail::TwoLane* lanes = nullptr) {
+                detail::LaneHelp::Side* side = nullptr) {
     tg_.backward(da, dlogp);
     const Mat<T>& dl = tg_.log_std_grad();  // (N, A)
     const Index N = dl.rows(), A = act_dim_;
@@ -102,7 +103,7 @@ class CqlActor {
     dy_.rightCols(A) = dl * mult_(0);
     dmult_(0) += (raw_.array() * dl.array()).sum();
     doffset_(0) += dl.sum();
-    net_.backward(dy_, N, N, 0, lanes);
+    net_.backward(dy_, N, N, 0, side);
   }
 
   /// Deterministic action tanh(mu) for evaluation, without touching the caches.

@@ -47,12 +47,19 @@ class CqlCritic {
   const detail::ReluMlp<T>& net() const { return net_; }
   Linear<T>& next_obs_head() { return next_obs_; }
 
+  /// Lanes: a LaneHelp side lets forward and backward hand pieces to the other lane (same
+  /// bits; detail/relu_mlp.hpp). nullptr: this lane only.
+  using Side = detail::LaneHelp::Side;
+
   /// x = concat(s, a): (N, S + A) -> Q: (N, 1). Caches for backward.
-  const Mat<T>& forward(const Eigen::Ref<const Mat<T>>& x) { return net_.forward(x); }
+  const Mat<T>& forward(const Eigen::Ref<const Mat<T>>& x, Side* side = nullptr) {
+    return net_.forward(x, side);
+  }
   /// dQ: (N, 1). Parameter gradients from rows [0, grad_rows); dQ/da for rows [dx_row0, N)
   /// in action_grad() ((N - dx_row0, A)).
-  void backward(const Eigen::Ref<const Mat<T>>& dq, Index grad_rows, Index dx_row0) {
-    net_.backward(dq, grad_rows, dx_row0, obs_dim_);
+  void backward(const Eigen::Ref<const Mat<T>>& dq, Index grad_rows, Index dx_row0,
+                Side* side = nullptr) {
+    net_.backward(dq, grad_rows, dx_row0, obs_dim_, side);
   }
   const Mat<T>& action_grad() const { return net_.input_grad(); }
 
@@ -60,21 +67,21 @@ class CqlCritic {
   void predict(const Eigen::Ref<const Mat<T>>& x, Mat<T>& q) const { net_.predict(x, q, work_); }
 
   /// Forward-dynamics head: x (N, S + A) -> s'_hat (N, S). Caches for backward_next_obs.
-  const Mat<T>& forward_next_obs(const Eigen::Ref<const Mat<T>>& x) {
-    const Mat<T>& h = net_.forward_features(x);
+  const Mat<T>& forward_next_obs(const Eigen::Ref<const Mat<T>>& x, Side* side = nullptr) {
+    const Mat<T>& h = net_.forward_features(x, side);
     pred_.resize(h.rows(), obs_dim_);
     detail::gemm(ws_, pred_, h, next_obs_.weight().transpose(), T(1), false,
                  detail::BiasAdd<T>{next_obs_.bias().data()});
     return pred_;
   }
   /// d s'_hat: (N, S). Adds into the hidden layers' and the next-obs head's gradients.
-  void backward_next_obs(const Eigen::Ref<const Mat<T>>& dpred) {
+  void backward_next_obs(const Eigen::Ref<const Mat<T>>& dpred, Side* side = nullptr) {
     require_forwarded("CqlCritic::backward_next_obs", pred_);
     check_same_shape("CqlCritic::backward_next_obs", "dpred", dpred, pred_);
     const Mat<T>& h = net_.features();
     detail::gemm(ws_, next_obs_.weight_grad(), dpred.transpose(), h, T(1), true);
     for (Index r = 0; r < dpred.rows(); ++r) next_obs_.bias_grad() += dpred.row(r);
-    net_.backward_through(dpred, next_obs_.weight(), h.rows(), h.rows(), 0);
+    net_.backward_through(dpred, next_obs_.weight(), h.rows(), h.rows(), 0, side);
   }
 
   void zero_grad() {

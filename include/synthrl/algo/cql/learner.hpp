@@ -36,9 +36,9 @@
 #include "synthrl/algo/cql/actor.hpp"
 #include "synthrl/algo/cql/config.hpp"
 #include "synthrl/algo/cql/critic.hpp"
-#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/algo/cql/policies.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/lane_help.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/optim/adam.hpp"
 
@@ -164,13 +164,14 @@ class CqlLearner {
                                std::to_string(st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2) +
                                "); parameters left unchanged");
     const detail::EigenSingleThread single;
-    actor_backward(&lanes_);
-    lanes_.run(
-        [&] { step_actor_and_alpha(); },
-        [&] {
-          q_optimizer().step();
-          soft_update_target(0);
-          soft_update_target(1);
+    help_.run(lanes_, [&](auto& side) { actor_backward(&side); }, [](auto&) {});
+    // The actor and alpha steps are the shorter task: that lane then takes half of the Q step
+    // and one soft target update.
+    help_.run(
+        lanes_, [&](auto&) { step_actor_and_alpha(); },
+        [&](auto& side) {
+          q_optimizer().step(side);
+          side.split([&] { soft_update_target(1); }, [&] { soft_update_target(0); });
         });
     return st;
   }
@@ -280,13 +281,14 @@ class CqlLearner {
     log_density_.segment(n * B, n * B) = nxt_logp_;
     log_density_.segment(2 * n * B, n * B) = cur_logp_;
 
-    // Steps 3-5 forward: both critics and targets (one lane each).
-    auto fwd = [&](int i) {
-      critic_[i].zero_grad();
-      critic_[i].forward(X_);
+    // Steps 3-5 forward: both critics and targets (one lane each; a lane done first takes row
+    // blocks of the other's critic, so the target goes first).
+    auto fwd = [&](int i, detail::LaneHelp::Side& side) {
       target_[i].predict(Xt_, tq_[i]);
+      critic_[i].zero_grad();
+      critic_[i].forward(X_, &side);
     };
-    lanes_.run([&] { fwd(0); }, [&] { fwd(1); });
+    help_.run(lanes_, [&](auto& side) { fwd(0, side); }, [&](auto& side) { fwd(1, side); });
 
     // Target and policy-loss selection (main thread, O(B)).
     const Mat<T>& q1 = critic_[0].net().output();
@@ -310,8 +312,9 @@ class CqlLearner {
     st.policy_loss = pl / static_cast<double>(B);
     st.target_q = static_cast<double>(y_.mean());
 
-    // Steps 5-7 backward: L_Q into each critic; -min(Q1,Q2) of L_pi only to a~.
-    auto bwd = [&](int i) {
+    // Steps 5-7 backward: L_Q into each critic; -min(Q1,Q2) of L_pi only to a~ (one lane
+    // each; a lane done first computes weight gradients of the other's).
+    auto bwd = [&](int i, detail::LaneHelp::Side& side) {
       const Mat<T>& q = critic_[i].net().output();
       Mat<T>& dq = dq_[i];
       dq.resize(R, 1);
@@ -326,9 +329,9 @@ class CqlLearner {
       CqlRegInput<T> in{&q, &log_density_, B, nb};
       cql_loss_[i] = static_cast<double>(reg_(in, dq));
       for (Index r = 0; r < B; ++r) dq(grad_rows + r, 0) = -sel_[i](r) * inv_b;
-      critic_[i].backward(dq, grad_rows, grad_rows);
+      critic_[i].backward(dq, grad_rows, grad_rows, &side);
     };
-    lanes_.run([&] { bwd(0); }, [&] { bwd(1); });
+    help_.run(lanes_, [&](auto& side) { bwd(0, side); }, [&](auto& side) { bwd(1, side); });
     st.qf1_loss = td_loss_[0];
     st.qf2_loss = td_loss_[1];
     st.cql1 = cql_loss_[0];
@@ -338,11 +341,11 @@ class CqlLearner {
   }
 
   // Actor backward: dL_pi/da~ = -(1/B) sum_i sel_i dQ_i/da;  dL_pi/dlog pi = alpha / B.
-  void actor_backward(detail::TwoLane* lanes = nullptr) {
+  void actor_backward(detail::LaneHelp::Side* side = nullptr) {
     da_ = critic_[0].action_grad() + critic_[1].action_grad();
     dlogp_.setConstant(cfg_.batch, alpha_ / static_cast<T>(cfg_.batch));
     actor_.zero_grad();
-    actor_.backward(da_, dlogp_, lanes);
+    actor_.backward(da_, dlogp_, side);
   }
 
   void step_actor_and_alpha() {
@@ -402,6 +405,7 @@ class CqlLearner {
   [[no_unique_address]] Reg reg_;
   [[no_unique_address]] Target target_rule_;
   detail::TwoLane lanes_;
+  detail::LaneHelp help_;  // work sharing between the lanes inside a phase
 
   Mat<T> next_act_, nxt_act_, cur_act_;  // (B, A), (nB, A), (nB, A)
   Vec<T> next_logp_, nxt_logp_, cur_logp_;

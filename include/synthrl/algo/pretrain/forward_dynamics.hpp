@@ -104,16 +104,16 @@ class ForwardDynamicsPretrainer {
       x_.row(i).tail(x_.cols() - dS) = At.row(data_.actions[k]).template cast<T>();
       y_.row(i) = St.row(data_.next_states[k]).template cast<T>();
     }
-    auto one = [&](int c) {
+    auto one = [&](int c, detail::LaneHelp::Side& side) {
       CqlCritic<T>& q = *critic_[c];
       q.zero_grad();
-      const Mat<T>& pred = q.forward_next_obs(x_);
+      const Mat<T>& pred = q.forward_next_obs(x_, &side);
       d_[c] = pred - y_;
       loss_[c] = static_cast<double>(d_[c].squaredNorm()) / static_cast<double>(B * dS);
       d_[c] *= T(2) / static_cast<T>(B * dS);
-      q.backward_next_obs(d_[c]);
+      q.backward_next_obs(d_[c], &side);
     };
-    lanes_.run([&] { one(0); }, [&] { one(1); });
+    help_.run(lanes_, [&](auto& side) { one(0, side); }, [&](auto& side) { one(1, side); });
     const double loss = loss_[0] + loss_[1];
     if (!std::isfinite(loss))
       fail<NumericalError>("ForwardDynamicsPretrainer::step",
@@ -135,6 +135,7 @@ class ForwardDynamicsPretrainer {
   ForwardDynamicsConfig cfg_;
   Rng rng_;
   detail::TwoLane lanes_;
+  detail::LaneHelp help_;  // a lane done with its critic helps the other's
   Mat<T> x_;     // (B, dS + dA)
   Mat<T> y_;     // (B, dS)
   Mat<T> d_[2];  // (B, dS)

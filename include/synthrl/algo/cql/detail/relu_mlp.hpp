@@ -18,9 +18,10 @@
 /// Both passes walk the rows in blocks of kBlockRows through every layer, so a block's
 /// activations and gradients stay in the core's cache between layers (a critic's 2816 x 256
 /// activations do not); each element is computed as in one product over all rows.
-/// Given two lanes (detail::TwoLane), backward computes each layer's weight gradient dW_k on
-/// the second lane while the first computes dz_{k-1} (or dx): both only read dz_k, so the
-/// result is that of one lane, bit for bit.
+/// Given a lane side (detail::LaneHelp::Side), forward offers every other row block to the
+/// other lane, and backward offers each layer's weight gradient dW_k while this lane computes
+/// dz_{k-1} (or dx): the pieces write disjoint data (rows of h_k; dW_k versus dz, db and dx),
+/// so the result is that of one lane, bit for bit, whichever lane runs them.
 
 #include <algorithm>
 #include <concepts>
@@ -28,7 +29,7 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
-#include "synthrl/core/detail/two_lane.hpp"
+#include "synthrl/core/detail/lane_help.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/detail/gemm.hpp"
@@ -68,18 +69,21 @@ class ReluMlp {
   const Linear<T>& layer(std::size_t k) const { return layers_[k]; }
   Linear<T>& head() { return layers_.back(); }
 
+  /// Side: LaneHelp::Side that may run row blocks on the other lane (nullptr: this lane).
+  using Side = LaneHelp::Side;
+
   /// Hidden layers only: x (N, in) -> features h_L (N, H_L). Caches for backward_features.
-  const Mat<T>& forward_features(const Eigen::Ref<const Mat<T>>& x) {
-    forward_blocks(x, [](Index, Index) {});
+  const Mat<T>& forward_features(const Eigen::Ref<const Mat<T>>& x, Side* side = nullptr) {
+    forward_blocks(x, side, [](Index, Index) {});
     return h_.back();
   }
 
   /// x (N, in) -> y (N, out). Caches for backward.
-  const Mat<T>& forward(const Eigen::Ref<const Mat<T>>& x) {
+  const Mat<T>& forward(const Eigen::Ref<const Mat<T>>& x, Side* side = nullptr) {
     const Linear<T>& L = layers_.back();
     y_.resize(x.rows(), L.out_features());
     const Mat<T>& h = h_.back();
-    forward_blocks(x, [&](Index r0, Index n) {
+    forward_blocks(x, side, [&](Index r0, Index n) {
       y_.middleRows(r0, n).noalias() = h.middleRows(r0, n) * L.weight().transpose();
       y_.middleRows(r0, n).rowwise() += L.bias();
     });
@@ -114,15 +118,15 @@ class ReluMlp {
 
   /// See the file comment. dy (N, out). grad_rows = g; input gradient for rows [dx_row0, N)
   /// and columns [dx_col0, in) goes to input_grad() ((N - dx_row0, in - dx_col0)); pass
-  /// dx_row0 = N to skip it. lanes: see the file comment (nullptr: one lane).
+  /// dx_row0 = N to skip it. side: see the file comment (nullptr: this lane only).
   void backward(const Eigen::Ref<const Mat<T>>& dy, Index grad_rows, Index dx_row0,
-                Index dx_col0, TwoLane* lanes = nullptr) {
+                Index dx_col0, Side* side = nullptr) {
     require_forwarded("ReluMlp::backward", y_);
     check_same_shape("ReluMlp::backward", "dy", dy, y_);
     check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
     if (L.out_features() == 1) {
-      backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+      backward_blocks(grad_rows, dx_row0, dx_col0, side,
                       [&](Index r0, Index n, Index gb, BlockMap& dz) {
                         scalar_head_block(dy, r0, n, gb, dz);
                       });
@@ -131,16 +135,16 @@ class ReluMlp {
     const Mat<T>& hL = h_.back();
     L.weight_grad().noalias() += dy.topRows(grad_rows).transpose() * hL.topRows(grad_rows);
     add_row_sums(dy, grad_rows, L.bias_grad());
-    backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0, lanes);
+    backward_through(dy, L.weight(), grad_rows, dx_row0, dx_col0, side);
   }
 
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
   void backward_features(const Eigen::Ref<const Mat<T>>& dh, Index grad_rows, Index dx_row0,
-                         Index dx_col0, TwoLane* lanes = nullptr) {
+                         Index dx_col0, Side* side = nullptr) {
     require_forwarded("ReluMlp::backward_features", x_);
     check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
     check_rows("ReluMlp::backward_features", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+    backward_blocks(grad_rows, dx_row0, dx_col0, side,
                     [&](Index r0, Index n, Index gb, BlockMap& dz) {
                       dz = dh.middleRows(r0, n);
                       top_gate(r0, gb).apply(dz);
@@ -150,12 +154,12 @@ class ReluMlp {
   /// Back-propagates dh = dy W (dy (N, m), W (m, H_L): a head on the features) through the
   /// hidden layers, with dh formed inside the product (no copy, no extra pass).
   void backward_through(const Eigen::Ref<const Mat<T>>& dy, const Mat<T>& W, Index grad_rows,
-                        Index dx_row0, Index dx_col0, TwoLane* lanes = nullptr) {
+                        Index dx_row0, Index dx_col0, Side* side = nullptr) {
     require_forwarded("ReluMlp::backward_through", x_);
     check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
     check_cols("ReluMlp::backward_through", "W", W, feature_dim());
     check_rows("ReluMlp::backward_through", grad_rows, dx_row0, dx_col0);
-    backward_blocks(grad_rows, dx_row0, dx_col0, lanes,
+    backward_blocks(grad_rows, dx_row0, dx_col0, side,
                     [&](Index r0, Index n, Index gb, BlockMap& dz) {
                       gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
                     });
@@ -195,19 +199,30 @@ class ReluMlp {
 
   // Hidden layers kBlockRows rows at a time (a block's activations stay in cache from one
   // layer to the next; each element's sum is the same as in one product over all rows), then
-  // `head(r0, n)` on the block's features.
+  // `head(r0, n)` on the block's features. Blocks go in pairs, the second offered to the other
+  // lane (with its own packing and h_0 buffers).
   template <class Head>
-  void forward_blocks(const Eigen::Ref<const Mat<T>>& x, Head&& head) {
+  void forward_blocks(const Eigen::Ref<const Mat<T>>& x, Side* side, Head&& head) {
     check_cols("ReluMlp::forward", "x", x, in_features());
     x_ = x;
     const Index N = x_.rows();
     recompute_h0_ = h_.size() > 1 && N > kBlockRows;
     for (std::size_t k = 0; k < h_.size(); ++k)
       if (keeps(k)) h_[k].resize(N, layers_[k].out_features());
-    for (Index r0 = 0; r0 < N; r0 += kBlockRows) {
-      const Index n = std::min(kBlockRows, N - r0);
-      for (std::size_t k = 0; k < h_.size(); ++k) layer_forward(k, r0, n);
+    const auto block = [&](Index r0, Index n, GemmWorkspace<T>& ws, Mat<T>& h0) {
+      for (std::size_t k = 0; k < h_.size(); ++k) layer_forward(k, r0, n, ws, h0);
       head(r0, n);
+    };
+    for (Index r0 = 0; r0 < N;) {
+      const Index n = std::min(kBlockRows, N - r0), r1 = r0 + n;
+      if (side == nullptr || r1 == N) {
+        block(r0, n, ws_, h0_);
+        r0 = r1;
+        continue;
+      }
+      const Index n1 = std::min(kBlockRows, N - r1);
+      side->split([&] { block(r0, n, ws_, h0_); }, [&] { block(r1, n1, ws_side_, h0_side_); });
+      r0 = r1 + n1;
     }
   }
 
@@ -217,23 +232,25 @@ class ReluMlp {
   // block's h_0. One block stays in cache anyway, so it is kept.
   bool keeps(std::size_t k) const { return k > 0 || !recompute_h0_; }
 
-  // Rows [r0, r0 + n) of h_k (k < number of hidden layers) or, for k = -1, of x.
-  Eigen::Map<const Mat<T>> rows_of(std::ptrdiff_t k, Index r0, Index n) const {
+  // Rows [r0, r0 + n) of h_k (k < number of hidden layers) or, for k = -1, of x. A h_0 that
+  // is not kept is the current block's, in `h0` (block_of).
+  Eigen::Map<const Mat<T>> rows_of(std::ptrdiff_t k, Index r0, Index n, const Mat<T>& h0) const {
     if (k < 0) return {x_.data() + r0 * x_.cols(), n, x_.cols()};
     const std::size_t u = static_cast<std::size_t>(k);
-    if (!keeps(u)) return {h0_.data(), n, h0_.cols()};  // the current block (block_of)
+    if (!keeps(u)) return {h0.data(), n, h0.cols()};
     return {h_[u].data() + r0 * h_[u].cols(), n, h_[u].cols()};
   }
 
-  // h_k = relu(h_{k-1} W_k^T + b_k) for block rows [r0, r0 + n).
-  void layer_forward(std::size_t k, Index r0, Index n) {
+  // h_k = relu(h_{k-1} W_k^T + b_k) for block rows [r0, r0 + n), packing in ws (h_0 in h0 when
+  // not kept).
+  void layer_forward(std::size_t k, Index r0, Index n, GemmWorkspace<T>& ws, Mat<T>& h0) {
     const Linear<T>& L = layers_[k];
-    const auto in = rows_of(static_cast<std::ptrdiff_t>(k) - 1, r0, n);
+    const auto in = rows_of(static_cast<std::ptrdiff_t>(k) - 1, r0, n, h0);
     const BiasRelu<T> bias_relu{L.bias().data()};
     if (keeps(k)) {
-      gemm(ws_, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
+      gemm(ws, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
     } else {
-      gemm(ws_, block_of(h0_, n, L.out_features()), in, L.weight().transpose(), T(1), false,
+      gemm(ws, block_of(h0, n, L.out_features()), in, L.weight().transpose(), T(1), false,
            bias_relu);
     }
   }
@@ -283,7 +300,7 @@ class ReluMlp {
   // gradients and [dx_row0, N) for dx; blocks start at multiples of kBlockRows, so each weight
   // gradient adds its rows in the order (and the K blocks) of one product over rows [0, g).
   template <class Top>
-  void backward_blocks(Index grad_rows, Index dx_row0, Index dx_col0, TwoLane* lanes, Top&& top) {
+  void backward_blocks(Index grad_rows, Index dx_row0, Index dx_col0, Side* side, Top&& top) {
     const Index N = x_.rows(), g = grad_rows;
     const Index end = dx_row0 < N ? N : g;
     const Index nc = in_features() - dx_col0;
@@ -291,7 +308,7 @@ class ReluMlp {
     for (Index r0 = 0; r0 < end; r0 += kBlockRows) {
       const Index n = std::min(kBlockRows, end - r0), gb = std::clamp<Index>(g - r0, 0, n);
       const Index lo = std::max(r0, dx_row0), m = r0 + n - lo;  // dx rows of this block
-      if (!keeps(0)) layer_forward(0, r0, n);
+      if (!keeps(0)) layer_forward(0, r0, n, ws_, h0_);
       BlockMap top_dz = block_of(dzb_.back(), n, layers_[h_.size() - 1].out_features());
       top(r0, n, gb, top_dz);
       for (std::size_t kk = h_.size(); kk-- > 0;) {
@@ -300,14 +317,14 @@ class ReluMlp {
         const auto weight_grad = [&](GemmWorkspace<T>& ws) {
           if (gb > 0)
             gemm(ws, layers_[kk].weight_grad(), dz.topRows(gb).transpose(),
-                 rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb), T(1), true);
+                 rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb, h0_), T(1), true);
         };
         // dz_{kk-1} = (dz_kk W_kk) * [h_{kk-1} > 0], db_{kk-1} += its rows [0, gb); for kk = 0
         // the input gradient of the block's rows [lo, r0 + n).
         const auto below = [&] {
           if (kk > 0) {
             const Index width = layers_[kk - 1].out_features();
-            const auto h = rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, n);
+            const auto h = rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, n, h0_);
             gemm(ws_, block_of(dzb_[kk - 1], n, width), dz, layers_[kk].weight(), T(1), false,
                  ReluGateSum<T>{{h.data(), width}, layers_[kk - 1].bias_grad().data(), gb});
           } else if (m > 0) {
@@ -315,8 +332,8 @@ class ReluMlp {
                  layers_[0].weight().rightCols(nc), T(1), false);
           }
         };
-        if (lanes != nullptr && lanes->lanes() == 2 && gb > 0 && (kk > 0 || m > 0)) {
-          lanes->run(below, [&] { weight_grad(ws_side_); });
+        if (side != nullptr && gb > 0 && (kk > 0 || m > 0)) {
+          side->split(below, [&] { weight_grad(ws_side_); });
         } else {
           weight_grad(ws_);
           below();
@@ -328,13 +345,13 @@ class ReluMlp {
   std::vector<Linear<T>> layers_;
   Mat<T> x_;                 // (N, in)
   std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
-  Mat<T> h0_;                // (n, H_0) h_0 of the current block when recompute_h0_
+  Mat<T> h0_, h0_side_;      // (n, H_0) h_0 of the current block when recompute_h0_
   bool recompute_h0_ = false;  // h_0 recomputed per block in backward (set by forward)
   std::vector<Mat<T>> dzb_;  // dzb_[k]: (n, H_k) gradient before ReLU of one row block
   Mat<T> y_;                 // (N, out)
   Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
   mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
-  GemmWorkspace<T> ws_side_;     // those of the weight gradients on a second lane
+  GemmWorkspace<T> ws_side_;     // those of the pieces offered to the other lane
 };
 
 }  // namespace synthrl::detail
