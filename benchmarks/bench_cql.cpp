@@ -13,12 +13,20 @@
 //   BM_ForwardDynamics_Step/1/256  1.88-2.08 ms (481-531/s)
 //   BM_ForwardDynamics_Step/2/256  0.90-0.97 ms (1028-1108/s: 100k pre-training updates in
 //                                  90-97 s; target 120 s). Same run as PyTorch: 1261 vs 285/s = 4.4x
+//   BM_CqlUpdate_LaneSpeedup, BM_ForwardDynamics_LaneSpeedup: one-lane, two-lane and paired
+//   one-lane copies in one run (lane_speedup.hpp); counters speedup (target >= 1.7), ceiling (two
+//   independent copies on the two cores) and of_ceiling. At 09:48 UTC: CQL 1.89-1.94 (ceiling
+//   1.90-1.97), forward dynamics 1.81-1.98 (ceiling 1.88-1.98); at 09:58 the /1 and /2 cases ran
+//   CQL in 15.2 and 8.03 ms (124/s, 1.89x), forward dynamics in 1349 and 704 us (1421/s).
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
 // through all layers (detail/relu_mlp.hpp; 128-row blocks measured 1.0-1.2x slower); the
 // optimiser steps run on both lanes, the actor at s' beside the actor at s, the actor's weight
-// gradients beside its input-side products. Two lanes give 1.69-1.89x (CQL, separate processes
-// alternated; 1.56x in the loaded minute above) and 1.95-2.2x (forward dynamics).
+// gradients beside its input-side products; a lane done with its critic takes row blocks and
+// weight gradients of the other's (core/detail/lane_help.hpp: uneven vCPUs cost less).
+// Before that lane sharing, separate processes alternated gave 1.69-1.89x (1.56x in the loaded
+// minute above), and the LaneSpeedup case 1.77-1.94 against 1.82-1.95 after it (medians of
+// three, alternated builds).
 // Before the kernel's k loop became its own function (GCC had spilled a B register beside the
 // fused epilogues, one extra load per FMA) the CQL update took 23.3 ms on one thread and 12.2
 // ms on two, the forward-dynamics step 2.13 and 1.10 ms, in the same minutes on this machine.

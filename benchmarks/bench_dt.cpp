@@ -7,6 +7,10 @@
 //                                       tied head, transformers.AdamW); the paper: 64 x 1024.
 //                                       Counters seconds_per_update, GFLOPs, frac_peak_fma
 //                                       (GFLOPs / (threads x peak_GFLOPs_per_core)).
+//   BM_DtUpdate_LaneSpeedup             the DT update, BM_GptPretrain_LaneSpeedup/16 the GPT update at
+//                                       16 x 1024: one-lane, two-lane and paired one-lane copies
+//                                       in one run (lane_speedup.hpp); counters speedup (target
+//                                       >= 1.7), ceiling (two independent copies), of_ceiling.
 //   BM_DtFmaPeak                        register-blocked AVX-512/AVX2 FMA loop: one core's peak.
 // FLOPs are the dense products only: 2 N P_mm (forward) x 3 (forward + backward) for the
 // block/head matrices plus 2 x 2 B H T^2 D per layer for attention (x 3), N tokens.
@@ -27,6 +31,13 @@
 //                                      2-core peak; target 50%); 2.20 s (249 GFLOP/s, 62%) at 08:08
 //                                      after causal attention stopped re-zeroing what it never
 //                                      writes (alternated two-lane runs: 2.21 -> 2.06 s mean)
+//   At 09:48-09:58 (a fast minute: FMA peak 231-233 GFLOP/s): DT 1 thread 105 ms, 2 threads
+//   51.2 ms (19.5/s, 2.05x); GPT 8 x 1024 one thread 0.372 s, 64 x 1024 two threads 1.56 s
+//   (75% of the peak by the counter's FLOPs). BM_DtUpdate_LaneSpeedup: speedup 1.84-1.98
+//   (ceiling 1.79-1.96); BM_GptPretrain_LaneSpeedup/16: 1.76-1.96 (ceiling 1.55-1.91), 1.58-1.66
+//   in a loaded minute whose ceiling was 1.16-1.78. At 64 x 1024 two independent copies reached
+//   only 1.31x and 0.78x in two runs (each holds ~3 GB of activations); separate processes alternated gave
+//   2.92-3.07 s on one lane and 1.52-1.64 s on two (1.8-1.9x).
 //   Before the GEMM kernel's k loop became its own function (GCC had spilled a B register beside
 //   the fused epilogues), in the same minutes: DT one thread 162-167 ms, two 72-74 ms; GPT
 //   8 x 1024 on one thread 0.56-0.72 s. On a 2-core Xeon VM earlier: DT 82.5 ms on two threads.
@@ -206,7 +217,8 @@ void BM_GptPretrain_LaneSpeedup(benchmark::State& state) {
                       [&] { benchmark::DoNotOptimize(other.step()); },
                       [&] { benchmark::DoNotOptimize(two.step()); });
 }
-BENCHMARK(BM_GptPretrain_LaneSpeedup)->Arg(16)->Arg(64)->Iterations(2)->Unit(benchmark::kSecond)->UseRealTime();
+// 16 sequences: four copies of the LM at 64 x 1024 tokens would hold ~13 GB.
+BENCHMARK(BM_GptPretrain_LaneSpeedup)->Arg(16)->Iterations(2)->Unit(benchmark::kSecond)->UseRealTime();
 
 void BM_DtFmaPeak(benchmark::State& state) {
   double f = 0;
