@@ -12,8 +12,10 @@
 /// split again. An exception in a piece or task is rethrown by run after both lanes finished.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <exception>
+#include <thread>
 #include <type_traits>
 
 #include "synthrl/core/detail/two_lane.hpp"
@@ -114,11 +116,13 @@ class LaneHelp {
 
   // Runs the other lane's offers until both tasks are done. The other lane cannot finish while
   // an offer of its is pending (split waits for it), so no offer is left behind.
+  // Spins like TwoLane, then yields the core between checks (a long task on the other lane).
   void serve(int me) {
     Slot& slot = slot_[me];
     serving_[me].store(true, std::memory_order_release);
     finished_.fetch_add(1, std::memory_order_acq_rel);
-    for (;;) {
+    auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
+    for (int i = 0;; ++i) {
       const std::uint32_t ticket = slot.posted.load(std::memory_order_acquire);
       if (ticket != slot.done.load(std::memory_order_relaxed)) {
         try {
@@ -127,10 +131,12 @@ class LaneHelp {
           slot.error = std::current_exception();
         }
         slot.done.store(ticket, std::memory_order_release);
+        until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
         continue;
       }
       if (finished_.load(std::memory_order_acquire) == 2) break;
-      pause();
+      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) std::this_thread::yield();
+      else pause();
     }
     serving_[me].store(false, std::memory_order_relaxed);
   }
