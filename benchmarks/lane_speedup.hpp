@@ -18,7 +18,6 @@
 // replicas add weight gradients in another order).
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -59,9 +58,8 @@ void lane_speedup(benchmark::State& state, int block, One&& one, Other&& other, 
     one();
     const auto t0 = clock::now();
     for (int k = 0; k < block; ++k) one();
-    const double mine = seconds(t0);
     side.join();  // its block ends about when this one does (same work on the other core)
-    return std::max(mine, seconds(t0));  // both blocks done
+    return seconds(t0);  // until both blocks are done
   };
   double t_one = 0, t_two = 0, t_pair = 0;
   long steps = 0, round = 0;

@@ -48,7 +48,7 @@ class LaneHelp {
       } catch (...) {
         mine_error = std::current_exception();
       }
-      while (slot.done.load(std::memory_order_acquire) != ticket) pause();
+      while (slot.done.load(std::memory_order_acquire) != ticket) cpu_pause();
       if (mine_error) std::rethrow_exception(mine_error);
       if (slot.error) std::rethrow_exception(slot.error);
     }
@@ -95,12 +95,6 @@ class LaneHelp {
     std::atomic<std::uint32_t> posted{0}, done{0};
   };
 
-  static void pause() {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#endif
-  }
-
   template <class F>
   std::exception_ptr task(int me, F& f) {
     std::exception_ptr error;
@@ -115,13 +109,13 @@ class LaneHelp {
   }
 
   // Runs the other lane's offers until both tasks are done. The other lane cannot finish while
-  // an offer of its is pending (split waits for it), so no offer is left behind.
-  // Spins like TwoLane, then yields the core between checks (a long task on the other lane).
+  // an offer of its is pending (split waits for it), so no offer is left behind. Spins as long
+  // as TwoLane does, then also yields the core between checks (a long task on the other lane).
   void serve(int me) {
     Slot& slot = slot_[me];
     serving_[me].store(true, std::memory_order_release);
     finished_.fetch_add(1, std::memory_order_acq_rel);
-    auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
     for (int i = 0;; ++i) {
       const std::uint32_t ticket = slot.posted.load(std::memory_order_acquire);
       if (ticket != slot.done.load(std::memory_order_relaxed)) {
@@ -131,12 +125,11 @@ class LaneHelp {
           slot.error = std::current_exception();
         }
         slot.done.store(ticket, std::memory_order_release);
-        until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
         continue;
       }
       if (finished_.load(std::memory_order_acquire) == 2) break;
       if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) std::this_thread::yield();
-      else pause();
+      else cpu_pause();
     }
     serving_[me].store(false, std::memory_order_relaxed);
   }

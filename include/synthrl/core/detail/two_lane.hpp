@@ -23,6 +23,13 @@
 
 namespace synthrl::detail {
 
+/// A spin-wait hint to the core (x86 `pause`; nothing elsewhere).
+inline void cpu_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
 /// RAII: Eigen products single-threaded while alive (no-op without OpenMP).
 class EigenSingleThread {
  public:
@@ -104,9 +111,7 @@ class TwoLane {
         a.wait(v, std::memory_order_acquire);
         continue;
       }
-#if defined(__x86_64__) || defined(__i386__)
-      __builtin_ia32_pause();
-#endif
+      cpu_pause();
     }
   }
 
