@@ -7,8 +7,8 @@
 //                                       tied head, transformers.AdamW); the paper: 64 x 1024.
 //                                       Counters seconds_per_update, GFLOPs, frac_peak_fma
 //                                       (GFLOPs / (threads x peak_GFLOPs_per_core)).
-//   BM_DtUpdate_LaneSpeedup             the DT update, BM_GptPretrain_LaneSpeedup/16 the GPT update at
-//                                       16 x 1024: one-lane, two-lane and paired one-lane copies
+//   BM_DtUpdate_LaneSpeedup             the DT update, BM_GptPretrain_LaneSpeedup/16 the GPT
+//                                       update at 16 x 1024: one-lane, two-lane and paired copies
 //                                       in one run (lane_speedup.hpp); counters speedup (target
 //                                       >= 1.7), ceiling (two independent copies), of_ceiling.
 //   BM_DtFmaPeak                        register-blocked AVX-512/AVX2 FMA loop: one core's peak.
@@ -36,8 +36,8 @@
 //   (75% of the peak by the counter's FLOPs). BM_DtUpdate_LaneSpeedup: speedup 1.84-1.98
 //   (ceiling 1.79-1.96); BM_GptPretrain_LaneSpeedup/16: 1.76-1.96 (ceiling 1.55-1.91), 1.58-1.66
 //   in a loaded minute whose ceiling was 1.16-1.78. At 64 x 1024 two independent copies reached
-//   only 1.31x and 0.78x in two runs (each holds ~3 GB of activations); separate processes alternated gave
-//   2.92-3.07 s on one lane and 1.52-1.64 s on two (1.8-1.9x).
+//   only 1.31x and 0.78x in two runs (each holds ~3 GB of activations); separate processes
+//   alternated gave 2.92-3.07 s on one lane and 1.52-1.64 s on two (1.8-1.9x).
 //   Before the GEMM kernel's k loop became its own function (GCC had spilled a B register beside
 //   the fused epilogues), in the same minutes: DT one thread 162-167 ms, two 72-74 ms; GPT
 //   8 x 1024 on one thread 0.56-0.72 s. On a 2-core Xeon VM earlier: DT 82.5 ms on two threads.

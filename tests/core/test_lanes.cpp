@@ -15,7 +15,7 @@ TEST_CASE("LaneHelp: a lane done with its task runs the other's offered pieces",
   TwoLane lanes(2);
   LaneHelp help;
   const auto main_id = std::this_thread::get_id();
-  int helped = 0, here = 0, offers = 0;
+  int helped = 0, here = 0, offers = 0, mine_elsewhere = 0;
   // Lane 1 has nothing to do, so it serves; offers made before it starts serving run here.
   help.run(
       lanes,
@@ -26,7 +26,7 @@ TEST_CASE("LaneHelp: a lane done with its task runs the other's offered pieces",
           side.split([&] { mine = std::this_thread::get_id(); },
                      [&] { other = std::this_thread::get_id(); });
           ++offers;
-          CHECK(mine == main_id);
+          if (mine != main_id) ++mine_elsewhere;
           if (other == main_id) ++here;
           else ++helped;
         }
@@ -34,6 +34,7 @@ TEST_CASE("LaneHelp: a lane done with its task runs the other's offered pieces",
       [](LaneHelp::Side&) {});
   CHECK(helped == 20);
   CHECK(here + helped == offers);
+  CHECK(mine_elsewhere == 0);  // the offering lane always runs its own piece
 
   // Both lanes busy with their own long tasks: whoever finishes first may help; every piece
   // runs exactly once.

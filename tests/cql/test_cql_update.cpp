@@ -394,26 +394,23 @@ TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane giv
         help.run(
             two_lanes, [&](auto& side) { b.backward(dy, g, dx_row0, dx_col0, &side); },
             [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); });
-        for (auto* net : {&a, &b, &c}) {
-          CHECK(ref.output() == net->output());
+        const auto same_as_ref = [&](detail::ReluMlp<float>& net) {
+          CHECK(ref.output() == net.output());
           for (std::size_t k = 0; k <= hidden->size(); ++k) {
             CAPTURE(k);
-            CHECK(ref.layer(k).weight_grad() == net->layer(k).weight_grad());
-            CHECK(ref.layer(k).bias_grad() == net->layer(k).bias_grad());
+            CHECK(ref.layer(k).weight_grad() == net.layer(k).weight_grad());
+            CHECK(ref.layer(k).bias_grad() == net.layer(k).bias_grad());
           }
-          CHECK(ref.input_grad() == net->input_grad());
-        }
+          CHECK(ref.input_grad() == net.input_grad());
+        };
+        for (auto* net : {&a, &b, &c}) same_as_ref(*net);
         c.zero_grad();
         help.run(one_lane, [&](auto& side) { c.forward(x, &side); }, [](auto&) {});
         help.run(one_lane, [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); },
                  [](auto&) {});
-        CHECK(ref.output() == c.output());
-        for (std::size_t k = 0; k <= hidden->size(); ++k) {
-          CAPTURE(k);
-          CHECK(ref.layer(k).weight_grad() == c.layer(k).weight_grad());
+        same_as_ref(c);
+        for (std::size_t k = 0; k <= hidden->size(); ++k)
           CHECK(ref.layer(k).weight_grad().cwiseAbs().maxCoeff() > 0.0f);
-        }
-        CHECK(ref.input_grad() == c.input_grad());
       }
     }
   }
