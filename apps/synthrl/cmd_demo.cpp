@@ -101,7 +101,8 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
     }
     json seeds = json::array();
     for (int s = 0; s < o->seeds; ++s) seeds.push_back(s);
-    json cql = cql_sweep(*o, data), dt = dt_sweep(*o, data);
+    const fs::path data_in_sweep = data.lexically_relative(dir);  // sweep paths: relative to the file
+    json cql = cql_sweep(*o, data_in_sweep), dt = dt_sweep(*o, data_in_sweep);
     cql["seeds"] = seeds;
     dt["seeds"] = seeds;
     const fs::path cql_file = dir / "cql.sweep.json", dt_file = dir / "dt.sweep.json";

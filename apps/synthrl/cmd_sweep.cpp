@@ -70,6 +70,13 @@ bool run_cell(const SweepCell& c, int threads) {
   return true;
 }
 
+/// `s` as one word of a POSIX shell command: single-quoted, each ' written as '\''.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 std::string slurm_script(const SweepPlan& p, const fs::path& sweep_file, int threads) {
   const auto& s = p.slurm;
   const int cpus = s.value("cpus", threads > 0 ? threads : 1);
@@ -85,10 +92,11 @@ std::string slurm_script(const SweepPlan& p, const fs::path& sweep_file, int thr
   t += "#SBATCH --time=" + s.value("time", std::string("72:00:00")) + "\n";
   if (s.contains("partition")) t += "#SBATCH --partition=" + s["partition"].get<std::string>() + "\n";
   if (s.contains("account")) t += "#SBATCH --account=" + s["account"].get<std::string>() + "\n";
-  t += "#SBATCH --output=" + (p.out / "slurm" / "%A_%a.log").string() + "\n";
+  t += "#SBATCH --output=" + (p.base / p.out / "slurm" / "%A_%a.log").lexically_normal().string() + "\n";
   t += "set -euo pipefail\n";
-  t += "exec " + self_exe() + " --quiet sweep " + fs::absolute(sweep_file).string() + " --out " + p.out.string() +
-       " --cell \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
+  t += "cd -- " + shell_quote(p.base.string()) + "\n";
+  t += "exec " + shell_quote(self_exe()) + " --quiet sweep " + shell_quote(sweep_file.string()) + " --out " +
+       shell_quote(p.out.string()) + " --cell \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
   return t;
 }
 
@@ -111,6 +119,9 @@ void setup(CLI::App& parent, Context& ctx) {
   cmd->callback([o, &ctx] {
     const auto t0 = std::chrono::steady_clock::now();
     const SweepPlan plan = plan_sweep(o->file, o->out);
+    const fs::path sweep_file = fs::absolute(o->file);
+    const std::string slurm_out = o->slurm.empty() ? std::string() : fs::absolute(o->slurm).string();
+    fs::current_path(plan.base);  // the plan's relative paths are relative to the sweep file
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     const int threads = o->threads > 0 ? o->threads : std::max(1, cores / o->jobs);
     if (o->dry) {
@@ -129,9 +140,9 @@ void setup(CLI::App& parent, Context& ctx) {
     }
     if (!o->slurm.empty()) {
       fs::create_directories(plan.out / "slurm");  // Slurm does not create --output directories
-      synthrl::write_file_atomic(o->slurm, slurm_script(plan, o->file, o->threads));
-      fs::permissions(o->slurm, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
-      ctx.emit({{"slurm", o->slurm}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
+      synthrl::write_file_atomic(slurm_out, slurm_script(plan, sweep_file, o->threads));
+      fs::permissions(slurm_out, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+      ctx.emit({{"slurm", slurm_out}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
       return;
     }
     if (o->cell >= 0) {
@@ -164,7 +175,7 @@ void setup(CLI::App& parent, Context& ctx) {
           bar.update(static_cast<std::int64_t>(++finished), "skipped finished cell");
         } else {
           fs::create_directories(c.dir);
-          std::vector<std::string> args = {"--quiet", "sweep", fs::absolute(o->file).string(), "--out",
+          std::vector<std::string> args = {"--quiet", "sweep", sweep_file.string(), "--out",
                                            plan.out.string(), "--cell", std::to_string(c.index), "--threads",
                                            std::to_string(threads)};
           running[spawn(args, c.dir / "log.txt")] = c.index;

@@ -32,6 +32,10 @@
 //   "slurm": {"time": "48:00:00", "mem": "8G", "cpus": 2, "partition": "cpu"}  // optional
 // }
 // Every key of "generate", "pretrain" and "train" becomes a `--key value` flag (true -> `--key`).
+//
+// Relative paths (dataset files, "out") are relative to the sweep file's folder, and every step
+// runs there (SweepPlan::base), so run directories record them as written in the sweep file and
+// a finished sweep can be moved or shared as a whole. Absolute paths stay absolute.
 
 #include <nlohmann/json.hpp>
 
@@ -72,7 +76,8 @@ struct SweepCell {
 
 struct SweepPlan {
   std::string name, algorithm;
-  std::filesystem::path out;
+  std::filesystem::path base;  // the sweep file's folder (absolute): steps run here
+  std::filesystem::path out;   // relative to base unless absolute
   nlohmann::json slurm;
   std::vector<SweepCell> cells;
 };
@@ -130,11 +135,8 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
   if (p.algorithm != "cql" && p.algorithm != "dt")
     fail<InvalidArgument>(where, "algorithm", p.algorithm, "cql or dt");
   p.name = j.value("name", sweep_file.stem().string());
-  const auto base = std::filesystem::absolute(sweep_file).parent_path();
-  auto resolve = [&](const std::string& s) {
-    const std::filesystem::path q(s);
-    return q.is_absolute() ? q : base / q;
-  };
+  p.base = std::filesystem::absolute(sweep_file).parent_path();
+  auto resolve = [](const std::string& s) { return std::filesystem::path(s).lexically_normal(); };
   p.out = out_override.empty() ? resolve(j.value("out", std::string("runs"))) : std::filesystem::absolute(out_override);
   p.slurm = j.value("slurm", nlohmann::json::object());
   const auto& datasets = need("datasets");
