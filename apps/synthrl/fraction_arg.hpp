@@ -1,6 +1,7 @@
 #pragma once
-// `--data-fraction X` and `--fraction-mode first|random` of `train cql` and `train dt`: the
-// paper's data-ratio study (fine-tuning on x of the offline dataset's episodes, Dataset::fraction).
+// `--data-fraction X` and `--fraction-mode first|random|reference` of `train cql` and `train dt`:
+// the paper's data-ratio study (fine-tuning on a fraction x of the offline data; FractionMode in
+// data/dataset.hpp).
 #include <CLI/CLI.hpp>
 
 #include <exception>
@@ -32,13 +33,13 @@ inline void add_fraction_options(CLI::App* cmd, double& fraction, std::string& m
       ->capture_default_str()
       ->check(fraction_validator());
   cmd->add_option("--fraction-mode", mode,
-                  "first: the first episodes in file order; random: a uniform subset drawn with --seed")
+                  "first: the first episodes in file order; random: a uniform subset drawn with --seed; "
+                  "reference: the paper's rule, one subset for every seed (np.random.seed(0), int(x * n) "
+                  "of the n trajectories for DT, of the n transitions for CQL)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"first", "random"}));
+      ->check(CLI::IsMember({"first", "random", "reference"}));
 }
 
-inline FractionMode fraction_mode_of(const std::string& mode) {
-  return mode == "random" ? FractionMode::Random : FractionMode::First;
-}
+inline FractionMode fraction_mode_of(const std::string& mode) { return parse_fraction_mode(mode); }
 
 }  // namespace synthrl::app

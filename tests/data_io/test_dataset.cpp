@@ -3,8 +3,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <set>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "synthrl/data/dataset.hpp"
 
@@ -158,4 +161,52 @@ TEST_CASE("Dataset: invalid arrays throw DataError naming key and index", "[data
   CHECK_THROWS_WITH(Dataset(DatasetArrays{}), Catch::Contains("empty dataset"));
   const Dataset d(hand_built());
   CHECK_THROWS_AS(d.next_observations(), LogicError);
+}
+
+TEST_CASE("reference_subset: the authors' np.random.seed(0) choice, equal to numpy", "[data]") {
+  // tests/data/datasets/reference_subset.txt from tools/gen_fraction_golden.py (numpy 1.24).
+  std::ifstream in(std::string(SYNTHRL_TEST_DATA_DIR) + "/datasets/reference_subset.txt");
+  REQUIRE(in.good());
+  std::string line;
+  int cases = 0;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    Index n = 0, k = 0;
+    double x = 0;
+    ls >> n >> x >> k;
+    std::vector<Index> want(static_cast<std::size_t>(k));
+    for (auto& id : want) ls >> id;
+    INFO("n = " << n << ", x = " << x);
+    CHECK(reference_subset(n, x) == want);
+    ++cases;
+  }
+  CHECK(cases == 7);
+  CHECK_THROWS_AS(reference_subset(9, 0.1), InvalidArgument);  // int(0.9) = 0 items
+  CHECK_THROWS_AS(reference_subset(10, 0.0), InvalidArgument);
+  CHECK_THROWS_AS(reference_subset(10, 1.5), InvalidArgument);
+  CHECK(parse_fraction_mode("reference") == FractionMode::Reference);
+  CHECK(fraction_mode_name(FractionMode::Reference) == "reference");
+  CHECK_THROWS_AS(parse_fraction_mode("ref"), InvalidArgument);
+}
+
+TEST_CASE("Dataset: the reference fraction keeps int(x E) episodes, the same for every seed",
+          "[data]") {
+  const Dataset d(hand_built());  // 4 episodes; obs(:, 0) is the row number
+  const auto E = static_cast<Index>(d.episodes().size());
+  const std::vector<Index> ids = reference_subset(E, 0.5);
+  REQUIRE(ids.size() == 2);
+  const Dataset a = d.fraction(0.5, FractionMode::Reference, 1);
+  const Dataset b = d.fraction(0.5, FractionMode::Reference, 2);
+  std::vector<float> want;
+  for (const Index id : ids) {
+    const auto& e = d.episodes()[static_cast<std::size_t>(id)];
+    for (Index t = e.start; t < e.end(); ++t) want.push_back(static_cast<float>(t));
+  }
+  auto rows_of = [](const Dataset& x) {
+    std::vector<float> r;
+    for (Index i = 0; i < x.size(); ++i) r.push_back(x.observations()(i, 0));
+    return r;
+  };
+  CHECK(rows_of(a) == want);
+  CHECK(rows_of(b) == want);  // the seed does not enter
 }

@@ -37,6 +37,18 @@ bpe=(pretrain gpt --data "$text/sample.txt" --text --bpe-vocab "$text/vocab.json
 "$bin" --quiet "${bpe[@]}" > /dev/null || { echo "FAIL: BPE pre-training"; fail=1; }
 grep -q '"tokenizer": *"gpt2-bpe"' "$dir/bpe/config.json" || { echo "FAIL: config.json lacks the BPE tokenizer"; fail=1; }
 expect 2 "merges.txt" -- pretrain gpt --data "$text/sample.txt" --text --bpe-vocab "$text/vocab.json" --out "$dir/bpe1"
+# --fraction-mode reference: int(x * E) of the E trajectories, the same subset for every seed.
+"$bin" --quiet collect --env pendulum --kind medium --transitions 2000 --out "$dir/pend.h5" > /dev/null ||
+  { echo "FAIL: collect"; fail=1; }
+dt_small=(train dt --dataset "$dir/pend.h5" --env pendulum --updates 2 --eval-every 2 --eval-episodes 1
+          --batch 4 --embed 8 --layers 1 --data-fraction 0.5 --fraction-mode reference)
+for s in 1 2; do
+  "$bin" --quiet "${dt_small[@]}" --seed "$s" --out "$dir/ref$s" > /dev/null || { echo "FAIL: reference run"; fail=1; }
+  grep -Eq '"trajectories": *5[,}]' "$dir/ref$s/config.json" ||
+    { echo "FAIL: reference trajectories (10 episodes, x = 0.5): $(cat "$dir/ref$s/config.json")"; fail=1; }
+done
+cmp -s <(grep -o '"transitions": *[0-9]*' "$dir/ref1/config.json") \
+       <(grep -o '"transitions": *[0-9]*' "$dir/ref2/config.json") || { echo "FAIL: seeds saw other subsets"; fail=1; }
 # A token file is not a checkpoint: runtime failure, exit 1 (the dataset is checked first).
 expect 1 "" -- train dt --dataset "$dir/p/checkpoint.h5" --env pendulum --init "$dir/tok.csv" --out "$dir/z"
 exit $fail

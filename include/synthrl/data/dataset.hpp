@@ -23,9 +23,11 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/random_state.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/data/array.hpp"
@@ -60,11 +62,51 @@ struct ObsStats {
   RowVec<float> mean, std;
 };
 
-/// How `Dataset::fraction` picks episodes.
-enum class FractionMode { First, Random };
-/// "first" or "random" (as in config.json and checkpoints).
+/// How a fraction x of the offline data is picked (the paper's data-ratio study):
+///   First      the first ceil(x E) of the E episodes, in file order
+///   Random     a uniform subset of ceil(x E) episodes drawn with the run's seed
+///   Reference  the authors' rule (docs/reference.md section 3 for DT, 6.1 for CQL): one subset
+///              for every training seed, np.random.seed(0) then
+///              np.random.choice(n, int(n x), replace=False) over the n trajectories (DT) or the
+///              n d4rl.qlearning_dataset transitions (CQL); see reference_subset.
+enum class FractionMode { First, Random, Reference };
+/// "first", "random" or "reference" (as in config.json and checkpoints).
 inline std::string fraction_mode_name(FractionMode m) {
-  return m == FractionMode::Random ? "random" : "first";
+  switch (m) {
+    case FractionMode::Random:
+      return "random";
+    case FractionMode::Reference:
+      return "reference";
+    case FractionMode::First:
+      break;
+  }
+  return "first";
+}
+/// The inverse of fraction_mode_name; InvalidArgument for any other text.
+inline FractionMode parse_fraction_mode(std::string_view s) {
+  if (s == "first") return FractionMode::First;
+  if (s == "random") return FractionMode::Random;
+  if (s == "reference") return FractionMode::Reference;
+  fail<InvalidArgument>("parse_fraction_mode", "fraction mode", std::string(s),
+                        "first, random or reference");
+}
+
+/// The authors' subset of a fraction x of n items: np.random.seed(0);
+/// np.random.choice(n, int(n * x), replace=False), i.e. the first int(n x) entries of the legacy
+/// MT19937 permutation of arange(n) (int() truncates), returned in ascending order (the order of
+/// the items in the file; sampling is uniform over them, so the order changes nothing).
+/// InvalidArgument when x is not in (0, 1] or int(n x) is 0.
+inline std::vector<Index> reference_subset(Index n, double x) {
+  const char* where = "reference_subset";
+  if (!(x > 0.0 && x <= 1.0)) fail<InvalidArgument>(where, "fraction", x, "in (0, 1]");
+  const auto k = static_cast<Index>(static_cast<double>(n) * x);
+  require(k >= 1, where, "int(n * fraction) for n = " + std::to_string(n), k,
+          ">= 1 (a larger fraction or more data)");
+  np::RandomState rs(0);
+  const std::vector<std::int64_t> perm = rs.permutation(static_cast<std::int64_t>(n));
+  std::vector<Index> ids(perm.begin(), perm.begin() + k);
+  std::sort(ids.begin(), ids.end());
+  return ids;
 }
 
 class Dataset;
@@ -235,13 +277,15 @@ class Dataset {
     return select_rows(rows);
   }
 
-  /// The paper's data-ratio study: keep ceil(x * E) of the E episodes (at least 1), either the
-  /// first ones or a uniformly random subset drawn with `Rng(seed)`; file order is kept.
+  /// The paper's data-ratio study on episodes (FractionMode): ceil(x * E) of the E episodes (at
+  /// least 1), the first ones or a uniformly random subset drawn with `Rng(seed)`; or the
+  /// reference's int(x * E) trajectories (reference_subset, `seed` unused). File order is kept.
   [[nodiscard]] Dataset fraction(double x, FractionMode mode = FractionMode::First,
                                  std::uint64_t seed = 0) const {
     if (!(x > 0.0 && x <= 1.0))
       fail<InvalidArgument>("Dataset::fraction", "fraction", x, "in (0, 1]");
     const auto e = static_cast<Index>(episodes_.size());
+    if (mode == FractionMode::Reference) return select_episodes(reference_subset(e, x));
     const Index k =
         std::clamp<Index>(static_cast<Index>(std::ceil(x * static_cast<double>(e) - 1e-9)), 1, e);
     std::vector<Index> ids(static_cast<std::size_t>(e));
