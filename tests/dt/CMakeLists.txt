@@ -2,7 +2,11 @@
 # and (with HDF5) whole runs on files.
 synthrl_add_test(test_dt_oracle SOURCES test_dt_oracle.cpp LABELS dt)
 synthrl_add_test(test_dt_learning SOURCES test_dt_learning.cpp LABELS dt slow)  # minutes under ASan
+# The return-conditioning check is hidden from the unit run (tag [.learning]).
+add_test(NAME dt.learning COMMAND test_dt_learning "[learning]")
+set_tests_properties(dt.learning PROPERTIES LABELS "learning;dt")
 synthrl_add_test(test_dt_parts SOURCES test_dt_parts.cpp LABELS dt)
+synthrl_add_test(test_dt_evaluate SOURCES test_dt_evaluate.cpp LABELS dt)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_dt_run SOURCES test_dt_run.cpp LIBS synthrl::hdf5 LABELS dt)
 endif()

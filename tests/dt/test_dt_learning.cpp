@@ -1,74 +1,108 @@
-// Learning check with a known answer: next-token pre-training on a low-entropy Markov chain
-// reaches a cross-entropy close to the chain's exact entropy rate
-//   H = sum_x pi(x) H(P[x, .]),   pi = stationary distribution of P (power iteration).
+// Learning checks with known answers:
+//   - a Decision Transformer conditions on the return: on a task whose return the policy writes
+//     (tests/dt/action_reward_env.hpp), trained on episodes of five constant-action behaviours,
+//     the achieved return follows the target return;
+//   - next-token pre-training on a streamed Mapping task learns the deterministic map.
+// (The next-token loss reaching the Markov chain's floor is tests/pretrain/test_floor_learning.)
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
+#include "action_reward_env.hpp"
+#include "synthrl/algo/dt/evaluate.hpp"
+#include "synthrl/algo/dt/model.hpp"
+#include "synthrl/algo/dt/trainer.hpp"
+#include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
+#include "synthrl/data/dataset.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/token_tasks.hpp"
 
 using namespace synthrl;
 
-TEST_CASE("NextTokenTrainer: a small GPT learns a V=10, tau=0.1 chain to within 5% of its entropy rate",
-          "[dt][learning]") {
-  MarkovChainConfig mc;
-  mc.states = 10;
-  mc.temperature = 0.1;
-  mc.length = 32;
-  mc.batch = 32;
-  mc.streams = 8;
-  MarkovChain<> chain(mc);
-  const Index V = mc.states;
-  // Exact entropy rate from the transition matrix.
-  Mat<double> P(V, V);
-  for (Index x = 0; x < V; ++x) {
-    const std::int32_t ctx[1] = {static_cast<std::int32_t>(x)};
-    chain.transition_row(ctx, P.row(x).data());
+TEST_CASE("DT: a higher target return gives a higher achieved return", "[dt][learning][.learning]") {
+  // 60 episodes of H = 20 steps; episode e plays c_e + N(0, 0.1^2) (clipped) with c_e cycling
+  // through -1, -0.55, -0.1, 0.35, 0.8: returns about -20, -11, -2, 7 and 16.
+  // Measured (1-layer, C = 32, K = 5, 500 updates, 0.5 s), targets -18, -10, -2, 7, 16:
+  //   seed 0: -17.9, -10.3, -2.1, 8.3, 16.1;  seed 1: -17.6, -10.6, -2.0, 7.5, 15.4;
+  //   seed 2: -17.8, -10.8, -2.5, 6.7, 16.0.  Untrained, the five returns lie within 0.01.
+  // Checks: returns rise with the target, each within 3 of its target, and the range spans > 25.
+  const Index E = 60, H = 20;
+  dttest::ActionRewardEnv env(H);
+  Rng noise(3);
+  DatasetArrays a;
+  a.observations.resize(E * H, 1);
+  a.actions.resize(E * H, 1);
+  a.rewards.resize(E * H);
+  Index i = 0;
+  for (Index e = 0; e < E; ++e) {
+    const double c = -1.0 + 0.45 * static_cast<double>(e % 5);
+    Vec<double> obs = env.reset(0);
+    for (;;) {
+      const double act = std::clamp(c + 0.1 * noise.normal(), -1.0, 1.0);
+      const StepResult r = env.step(std::span<const double>(&act, 1));
+      a.observations(i, 0) = static_cast<float>(obs(0));
+      a.actions(i, 0) = static_cast<float>(act);
+      a.rewards(i) = static_cast<float>(r.reward);
+      a.terminals.push_back(0);
+      a.timeouts.push_back(r.truncated ? 1 : 0);
+      ++i;
+      if (r.done()) break;
+      obs = r.obs;
+    }
   }
-  RowVec<double> pi = RowVec<double>::Constant(V, 1.0 / static_cast<double>(V));
-  for (int it = 0; it < 10000; ++it) pi = pi * P;
-  CHECK((pi * P - pi).cwiseAbs().maxCoeff() < 1e-12);
-  double H = 0;
-  for (Index x = 0; x < V; ++x)
-    for (Index y = 0; y < V; ++y)
-      if (P(x, y) > 0) H -= pi(x) * P(x, y) * std::log(P(x, y));
-  INFO("entropy rate " << H << " nats (log V = " << std::log(static_cast<double>(V)) << ")");
-  REQUIRE(H > 0.1);
-  REQUIRE(H < 0.8 * std::log(static_cast<double>(V)));
-
-  GptLmConfig lc;
-  lc.vocab = V;
-  lc.positions = mc.length;
-  lc.gpt.n_embd = 32;
-  lc.gpt.n_layer = 1;
-  lc.gpt.n_head = 2;
-  lc.gpt.attn_pdrop = lc.gpt.resid_pdrop = lc.embd_pdrop = 0.0;
-  Rng rng(5);
-  GptLm<float> lm(lc, rng);
-  NextTokenConfig nc;
-  nc.lr = 3e-3;
-  AdamW<float> opt = make_pretrain_optimizer(lm, nc);
-  const std::int64_t updates = 300;
-  NextTokenTrainer<float> trainer(lm, opt, nc, LrSchedule::linear_warmup_decay(30, updates));
-  StreamBatches<MarkovChain<>> train(chain, 16, mc.length);
-  double first = 0;
-  for (std::int64_t k = 0; k < updates; ++k) {
-    const double l = trainer.step(train);
-    if (k == 0) first = l;
+  const double rtg_scale = 10.0;
+  const Vec<float>& rew = a.rewards;
+  const DtTrajectories<float> data(a.observations, a.actions,
+                                   std::span<const float>(rew.data(), rew.size()), a.terminals,
+                                   a.timeouts, rtg_scale);
+  DtTrainConfig tc;
+  tc.batch = 32;
+  tc.context = 5;
+  tc.warmup = 50;
+  tc.lr = 1e-3;
+  tc.eps = 1e-8;
+  tc.double_update_timestep = false;
+  DtModelConfig mc;
+  mc.state_dim = 1;
+  mc.act_dim = 1;
+  mc.max_timestep = H;
+  mc.gpt.n_embd = 32;
+  mc.gpt.n_layer = 1;
+  mc.gpt.n_head = 1;
+  const std::vector<double> targets{-18.0, -10.0, -2.0, 7.0, 16.0};
+  for (const std::uint64_t seed : {0, 1}) {
+    tc.seed = seed;
+    Rng init(seed + 10);
+    BaselineDt<float> model(mc, init);
+    AdamW<float> opt = make_dt_optimizer(model, tc);
+    DtTrainer<BaselineDt<float>> trainer(model, opt, tc);
+    auto achieved = [&] {
+      std::vector<double> out;
+      for (const double g : targets)
+        out.push_back(evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, g,
+                                  rtg_scale, 2, 7)
+                          .mean_return);
+      return out;
+    };
+    const std::vector<double> untrained = achieved();
+    for (int k = 0; k < 500; ++k) trainer.step(data);
+    const std::vector<double> got = achieved();
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      INFO("seed " << seed << ", target " << targets[k] << ": untrained " << untrained[k]
+                   << ", trained " << got[k]);
+      CHECK(std::abs(got[k] - targets[k]) < 3.0);
+      if (k > 0) CHECK(got[k] > got[k - 1]);
+    }
+    CHECK(got.back() - got.front() > 25.0);
+    // Without training the return ignores the target.
+    const auto [lo, hi] = std::minmax_element(untrained.begin(), untrained.end());
+    CHECK(*hi - *lo < 1.0);
   }
-  // Held-out sequences far from the training stream.
-  MarkovChain<> held(mc);
-  held.seek(100000);
-  StreamBatches<MarkovChain<>> test(held, 32, mc.length);
-  const double ce = trainer.evaluate(test, 4);
-  INFO("first loss " << first << ", held-out cross-entropy " << ce);
-  CHECK(first > 1.5 * H);
-  CHECK(ce < 1.05 * H);
-  CHECK(ce > 0.9 * H);  // cannot beat the entropy rate by more than sampling noise
 }
 
 TEST_CASE("NextTokenTrainer: a streamed Mapping task trains on its targets and learns the map", "[dt][learning]") {
