@@ -2,9 +2,11 @@
 // exact resume, and checkpoints of another shape.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "synthrl/algo/dt/pretrain_run.hpp"
 #include "synthrl/algo/dt/train_run.hpp"
@@ -141,8 +143,17 @@ TEST_CASE("run_pretrain + run_train_dt: run directories, transfer and bit-identi
   t.train.warmup = 2;
   t.out = (dir / "dt_a").string();
   const DtRunResult ra = run_train_dt(t);
-  CHECK(std::isfinite(ra.final_score));
-  CHECK(ra.best_score >= ra.final_score);
+  {  // final = mean of the last four evaluations (here both), best = the best one
+    RunDir run(dir / "dt_a", true);
+    std::vector<double> scores;
+    for (const auto& row : run.rows())
+      for (const auto& [key, v] : row.values)
+        if (key == "normalized_score") scores.push_back(v);
+    REQUIRE(scores.size() == 2);
+    CHECK(std::isfinite(ra.final_score));
+    CHECK(ra.final_score == Approx(0.5 * (scores[0] + scores[1])).epsilon(1e-12));
+    CHECK(ra.best_score == std::max(scores[0], scores[1]));
+  }
   t.out = (dir / "dt_b").string();
   t.updates = 3;
   run_train_dt(t);

@@ -23,7 +23,8 @@ TEST_CASE("Scores: D4RL reference table by env and dataset name", "[eval]") {
   CHECK(reference_scores("door-cloned-v0").min == -56.512833);
   CHECK(reference_scores("kitchen-mixed-v0").max == 4.0);
   CHECK(reference_scores("minigrid-fourrooms-v0").min == 0.01442);
-  CHECK(reference_scores("Pendulum-v1").max > reference_scores("pendulum").min);
+  CHECK(reference_scores("Pendulum-v1").min == -1239.75);  // our measured random / expert returns
+  CHECK(reference_scores("pendulum").max == -148.73);
   CHECK(reference_scores("MountainCarContinuous-v0").max == reference_scores("mountaincar").max);
   CHECK_FALSE(find_reference_scores("cartpole-v1").has_value());
   CHECK_FALSE(find_reference_scores("maze2d-huge-v1").has_value());
