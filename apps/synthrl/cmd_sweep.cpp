@@ -95,8 +95,9 @@ std::string slurm_script(const SweepPlan& p, const fs::path& sweep_file, int thr
   t += "#SBATCH --output=" + (p.base / p.out / "slurm" / "%A_%a.log").lexically_normal().string() + "\n";
   t += "set -euo pipefail\n";
   t += "cd -- " + shell_quote(p.base.string()) + "\n";
-  t += "exec " + shell_quote(self_exe()) + " --quiet sweep " + shell_quote(sweep_file.string()) + " --out " +
-       shell_quote(p.out.string()) + " --cell \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
+  t += "exec " + shell_quote(self_exe()) + " --quiet sweep " + shell_quote(sweep_file.string()) +
+       (p.out.is_absolute() ? " --out " + shell_quote(p.out.string()) : std::string()) +
+       " --cell \"$SLURM_ARRAY_TASK_ID\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n";
   return t;
 }
 
@@ -175,9 +176,9 @@ void setup(CLI::App& parent, Context& ctx) {
           bar.update(static_cast<std::int64_t>(++finished), "skipped finished cell");
         } else {
           fs::create_directories(c.dir);
-          std::vector<std::string> args = {"--quiet", "sweep", sweep_file.string(), "--out",
-                                           plan.out.string(), "--cell", std::to_string(c.index), "--threads",
-                                           std::to_string(threads)};
+          std::vector<std::string> args = {"--quiet", "sweep", sweep_file.string(), "--cell",
+                                           std::to_string(c.index), "--threads", std::to_string(threads)};
+          if (!o->out.empty()) args.insert(args.end(), {"--out", plan.out.string()});  // absolute
           running[spawn(args, c.dir / "log.txt")] = c.index;
         }
         ++next;
