@@ -25,6 +25,14 @@ done
   { echo "FAIL: mapping"; fail=1; }
 [ "$(wc -l <map.csv)" -eq 10 ] || { echo "FAIL: map.csv has $(wc -l <map.csv) lines, expected 10"; fail=1; }
 
+# Global flags go before or after the sub-command; progress stays off either way.
+err=$("$bin" generate tokens --scheme iid --states 10 --length 8 --sequences 8 --out q.csv --quiet 2>&1 >/dev/null) ||
+  { echo "FAIL: --quiet after the sub-command: $err"; fail=1; }
+[ -z "$err" ] || { echo "FAIL: --quiet after the sub-command printed: $err"; fail=1; }
+[ "$(wc -l <q.csv)" -eq 8 ] || { echo "FAIL: q.csv lines"; fail=1; }
+"$bin" generate tokens --scheme iid --states 10 --length 8 --sequences 8 --out q2.csv --noisy 2>/dev/null
+[ $? -eq 2 ] || { echo "FAIL: an unknown flag after the sub-command must exit 2"; fail=1; }
+
 "$bin" --quiet generate transitions --scheme mdp --states 100 --actions 100 --trajectories 3 --length 4 --out m.csv >/dev/null ||
   { echo "FAIL: mdp csv"; fail=1; }
 [ "$(head -1 m.csv)" = "trajectory,step,state,action,next_state" ] || { echo "FAIL: mdp header"; fail=1; }
