@@ -1,4 +1,4 @@
-// Speed of one full SAC+CQL update (REFERENCE.md section 6.1) and of one forward-dynamics
+// Speed of one full SAC+CQL update (docs/reference.md section 6.1) and of one forward-dynamics
 // pre-training update (section 5) at the paper's configuration: obs 17, act 6, 2x256 critics
 // and actor, batch 256, cql_n_actions 3. Args: {threads, hidden}.
 // Items processed = updates, so "items_per_second" is updates/s. PyTorch reference: 17.6/s.

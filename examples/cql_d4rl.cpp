@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
     for (const auto& p : ds.problems()) std::printf("  note: %s\n", p.c_str());
 
     AnyEnv env = make_env(name);
-    CqlConfig cfg;  // REFERENCE.md section 6 defaults, the network width from --hidden
+    CqlConfig cfg;  // docs/reference.md section 6 defaults, the network width from --hidden
     cfg.obs_dim = env.obs_dim();
     cfg.act_dim = env.act_dim();
     cfg.critic_hidden = cfg.actor_hidden = {args.hidden, args.hidden};

@@ -1,8 +1,8 @@
 // CQL with and without synthetic forward-dynamics pre-training on Pendulum, end to end:
 //   1. an offline dataset from the scripted Pendulum expert with action noise sigma = 1;
 //   2. (optional) both critics pre-trained on synthetic MDP transitions (S = A = 100, tau = 1,
-//      REFERENCE.md sections 4-5), mapped to 3-d states and 1-d actions by the index tables;
-//   3. SAC+CQL (REFERENCE.md section 6 defaults, smaller networks) with evaluations of the
+//      docs/reference.md sections 4-5), mapped to 3-d states and 1-d actions by the index tables;
+//   3. SAC+CQL (docs/reference.md section 6 defaults, smaller networks) with evaluations of the
 //      deterministic policy; prints the learning curve and final/best normalised scores.
 // Usage: example_cql_pendulum [--smoke] [--updates N] [--hidden H] [--pretrain N]
 //                             [--episodes E] [--seed S] [--threads T] [--reward-scale R] [--min-q-weight W]

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Independent PyTorch (float64) oracle for synthrl's GPT language model and Decision Transformer.
 
-Written from the project's specification (REFERENCE.md sections 2 and 3), not from synthrl's C++ code.
+Written from the project's specification (docs/reference.md sections 2 and 3), not from synthrl's
+C++ code.
 It builds small models with given weights, runs a few optimiser updates on given batches with dropout
 off, and writes every number the C++ tests compare against:
 
@@ -288,7 +289,7 @@ def dt_case(rng, name, tied, gpt_init):
     wd = 1e-4
     lrs = [2e-3, 4e-3]  # = 6e-3 * min((k + 1) / 3, 1): LambdaLR warm-up over 3 updates
     # torch.optim.AdamW; with the pretrained model the timestep table (= the transformer's wpe) is
-    # listed twice, so torch applies two updates per step to it (REFERENCE.md section 3 quirk).
+    # listed twice, so torch applies two updates per step to it (docs/reference.md section 3 quirk).
     names = list(p.keys())
     plist = [p[k] for k in names]
     if tied:

@@ -2,7 +2,7 @@
 """Golden values for synthrl's synthetic pre-training data (tests/data/synthetic/*.txt).
 
 An independent re-implementation of the generators described in the reference notes
-(REFERENCE.md sections 1 and 4), written with numpy's own `default_rng` / `SeedSequence` /
+(docs/reference.md sections 1 and 4), written with numpy's own `default_rng` / `SeedSequence` /
 legacy `RandomState` and torch's float32 softmax, so that the C++ code is checked against numpy and
 torch themselves. Run with Debian's python3 (numpy 1.24, torch 1.13):
 
@@ -53,7 +53,7 @@ def block(kind, params, ids=None, nrows=0, extra=()):
 
 
 # ---------------------------------------------------------------------------------------------
-# DT data: n-step Markov chain (REFERENCE 1.1)
+# DT data: n-step Markov chain (docs/reference.md section 1.1)
 # ---------------------------------------------------------------------------------------------
 def softmax_rows(x):
     """sklearn.utils.extmath.softmax: subtract the row max, exp, divide by the row sum (float64)."""
@@ -132,7 +132,7 @@ def mc_cases():
 
 
 # ---------------------------------------------------------------------------------------------
-# DT data: IID tokens (REFERENCE 1.2)
+# DT data: IID tokens (docs/reference.md section 1.2)
 # ---------------------------------------------------------------------------------------------
 def iid_iteration(V, L, B, W, itr, S0=666, p=None):
     Bw = B // W
@@ -174,7 +174,7 @@ def iid_cases():
 
 
 # ---------------------------------------------------------------------------------------------
-# CQL data: synthetic MDP (REFERENCE 4)
+# CQL data: synthetic MDP (docs/reference.md section 4)
 # ---------------------------------------------------------------------------------------------
 def softmax32(u, tau):
     """torch: float64 values / tau, cast to float32, softmax in float32 (CPU kernel)."""

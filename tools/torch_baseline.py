@@ -2,7 +2,7 @@
 """PyTorch (float32, CPU) speed baseline for synthrl's benchmarks, at the paper's sizes.
 
 Each case times one complete training update written the way the reference PyTorch code does it:
-  cql  one SAC+CQL(H) update (REFERENCE.md section 6.1): obs 17, act 6, two 2x256 critics with
+  cql  one SAC+CQL(H) update (docs/reference.md section 6.1): obs 17, act 6, two 2x256 critics with
        soft targets, 2x256 tanh-Gaussian actor with learnable log-std scale/offset, batch 256,
        cql_n_actions 3 with importance sampling, automatic alpha, Safe-Q clamp, three Adam steps.
   fd   one forward-dynamics pre-training update (section 5): both critics' next-observation heads,
@@ -13,7 +13,7 @@ Each case times one complete training update written the way the reference PyTor
        to embed_action, masked action MSE, clip_grad_norm 0.25, AdamW with warm-up.
   gpt  one next-token pre-training update of the same GPT with V = 100 (section 2.1) on
        8 x 1024 tokens (reduced from the paper's 64), tied LM head, AdamW, warm-up schedule.
-The models are written here from the specification (the golden-value oracles in tools/ use float64
+The models are written here from docs/reference.md (the golden-value oracles in tools/ use float64
 and tiny sizes, so they are not reused). Nothing is compiled or scripted: plain eager PyTorch.
 
 For every case and thread setting (torch.set_num_threads 1 and 2; with OpenBLAS under torch also

@@ -1,4 +1,4 @@
-// `synthrl generate tokens|transitions`: synthetic pre-training data (CLI.md "generate").
+// `synthrl generate tokens|transitions`: synthetic pre-training data (docs/cli.md "generate").
 // The generators live in include/synthrl/synthetic/; this file only parses flags, checks them,
 // pulls batches from a generator and streams them to a CSV or HDF5 file written atomically.
 #include <unistd.h>

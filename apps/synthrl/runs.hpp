@@ -1,6 +1,6 @@
 #pragma once
 // Finding finished runs under directories and reading their labels, for `report` and `plot`.
-// A run directory holds config.json, progress.csv and summary.json (spec CLI.md). Its table
+// A run directory holds config.json, progress.csv and summary.json (docs/cli.md). Its table
 // labels come from cell.json (written by `synthrl sweep`: {"dataset","variant","seed"}) or,
 // for hand-made runs, from config.json: dataset = "dataset_name" | stem of "dataset" | "env",
 // variant = "variant" | "<algorithm>" + "+pretrained" when "init" is set, seed = "seed".

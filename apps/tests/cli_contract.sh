@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The program's contract (spec CLI.md): unknown flags and sub-commands exit 2 with one line on
+# The program's contract (docs/cli.md): unknown flags and sub-commands exit 2 with one line on
 # stderr naming the problem; --help and --version exit 0.
 set -u
 bin=$1

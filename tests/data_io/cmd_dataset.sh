@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `synthrl dataset info|convert` (spec CLI.md): JSON on stdout, exit 2 for bad usage or missing
+# `synthrl dataset info|convert` (docs/cli.md): JSON on stdout, exit 2 for bad usage or missing
 # files, exit 1 for corrupt data, outputs written atomically (no temporary files left).
 # usage: cmd_dataset.sh SYNTHRL DATASETS_DIR WORKDIR   (DATASETS_DIR = tests/data/datasets)
 set -u

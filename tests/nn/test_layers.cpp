@@ -1,6 +1,6 @@
 // Gradient checks and contracts of the element-wise layers, Linear, LayerNorm, Mlp and losses.
 // Tolerances: finite differences with h = 1e-6 must agree with backward() to 1e-6 relative
-// (STYLE §8); "two backwards" must double the parameter gradients to 1e-12.
+// (docs/style.md section 8); "two backwards" must double the parameter gradients to 1e-12.
 #include <catch2/catch.hpp>
 
 #include <cmath>

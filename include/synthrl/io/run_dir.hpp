@@ -1,6 +1,6 @@
 #pragma once
 /// @file io/run_dir.hpp
-/// The run-directory contract shared by every trainer (spec CLI.md):
+/// The run-directory contract shared by every trainer (docs/cli.md):
 ///   config.json    every hyper-parameter, seed, version      (written once, atomically)
 ///   progress.csv   one row per evaluation: update, seconds, <metrics...>, return, normalized_score
 ///   checkpoint.h5  parameters, optimiser state, RNG state, update counter (written by the trainer)

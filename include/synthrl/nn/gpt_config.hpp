@@ -8,7 +8,8 @@
 
 namespace synthrl {
 
-/// GPT-2 hyper-parameters. Defaults are the paper's pre-training model (REFERENCE §2.1).
+/// GPT-2 hyper-parameters. Defaults are the paper's pre-training model (docs/reference.md
+/// section 2.1).
 struct GptConfig {
   Index n_embd = 128;                         ///< C
   Index n_head = 1;                           ///< H (C % H == 0)

@@ -1,8 +1,8 @@
 #pragma once
 /// @file nn/gpt_lm.hpp
 /// GPT-2 language model (Radford et al. 2019) as used for the paper's synthetic pre-training
-/// (REFERENCE.md section 2.1): token table wte (V, C), learned positions wpe (P, C), a `GptStack`
-/// (pre-LN blocks + ln_f) and an LM head tied to wte.
+/// (docs/reference.md section 2.1): token table wte (V, C), learned positions wpe (P, C), a
+/// `GptStack` (pre-LN blocks + ln_f) and an LM head tied to wte.
 ///
 ///   forward:  x  = wte[tok] + wpe[pos]            tok: (B, T) ids, pos = 0..T-1    x: (B*T, C)
 ///             h  = stack(dropout_embd(x))      (blocks + ln_f: nn/gpt.hpp)                                                 h: (B*T, C)

@@ -1,6 +1,6 @@
 #pragma once
 /// @file synthetic/iid_tokens.hpp
-/// IID tokens (REFERENCE.md 1.2).
+/// IID tokens (docs/reference.md 1.2).
 ///
 ///   uniform : p = [1/V] * V (the reference `--random` data, the paper's "IID")
 ///   softmax : p = softmax(default_rng(S0).random(V) / tau) (the MC's initial distribution)

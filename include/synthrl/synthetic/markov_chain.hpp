@@ -1,6 +1,6 @@
 #pragma once
 /// @file synthetic/markov_chain.hpp
-/// The n-step Markov chain of the DT experiments (REFERENCE.md 1.1), tokens in [0, V).
+/// The n-step Markov chain of the DT experiments (docs/reference.md 1.1), tokens in [0, V).
 ///
 /// Distribution (identical in both sampling modes):
 ///   context at step t: c = (x_{t-k}, .., x_{t-1}), k = min(t, n), oldest first

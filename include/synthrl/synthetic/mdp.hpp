@@ -1,6 +1,6 @@
 #pragma once
 /// @file synthetic/mdp.hpp
-/// The synthetic MDP of the CQL experiments (REFERENCE.md 4): J trajectories of T steps,
+/// The synthetic MDP of the CQL experiments (docs/reference.md 4): J trajectories of T steps,
 /// (state, action, next_state) ids, no rewards.
 ///
 /// Distributions (float32 torch softmax, see softmax.hpp):

@@ -1,7 +1,7 @@
 #pragma once
 /// @file synthetic/token_tasks.hpp
 /// Identity and token-mapping tasks (paper appendix "Other DT Pre-training Strategies";
-/// REFERENCE.md 1.3: the reference generator is lost, so synthrl defines them here).
+/// docs/reference.md 1.3: the reference generator is lost, so synthrl defines them here).
 ///
 ///   IdentityTask : target_t = x_t             (predict the current token)
 ///   MappingTask  : target_t = m(x_t), m an injection [0, V) -> [0, V2), V2 >= V:

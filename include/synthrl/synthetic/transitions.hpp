@@ -1,7 +1,7 @@
 #pragma once
 /// @file synthetic/transitions.hpp
 /// IID transitions, identity and mapping targets, and the index-to-vector tables that turn
-/// (state, action) ids into the continuous inputs of the CQL critic (REFERENCE.md 4).
+/// (state, action) ids into the continuous inputs of the CQL critic (docs/reference.md 4).
 ///
 ///   IndexTables      : RandomState(0): S_vec = float32(2 rand(S, dS) - 1), then
 ///                      A_vec = float32(2 rand(A, dA) - 1) from the same stream (state table first)

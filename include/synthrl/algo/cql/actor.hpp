@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/cql/actor.hpp
-/// SAC tanh-Gaussian actor of the reference CQL (REFERENCE.md section 6.1):
+/// SAC tanh-Gaussian actor of the reference CQL (docs/reference.md section 6.1):
 ///
 ///   [mu | r] = MLP(s)                    (N, 2A)   obs -> 256 -> 256 -> 2A, ReLU;
 ///                                                  last layer xavier(0.01), bias 0

@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/cql/critic.hpp
-/// CQL critic Q(s, a) with the forward-dynamics pre-training head (REFERENCE.md section 5):
+/// CQL critic Q(s, a) with the forward-dynamics pre-training head (docs/reference.md section 5):
 ///
 ///   x = concat(s, a)                        (N, S + A)
 ///   h = relu(W1 relu(W0 x + b0) + b1)       (N, H)     "fc0", "fc1" (PyTorch default init)

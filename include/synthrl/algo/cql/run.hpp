@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/cql/run.hpp
-/// A CQL run in a run directory (CLI.md): config.json, progress.csv (one row per evaluation),
+/// A CQL run in a run directory (docs/cli.md): config.json, progress.csv (one row per evaluation),
 /// checkpoint.h5 (all networks, the three Adam states, the training RNG, the update counter;
 /// rewritten atomically after every evaluation), summary.json (final = mean normalised score of
 /// the last four evaluations, best).

@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/dt/batch.hpp
-/// A Decision Transformer minibatch and the window sampler of the reference (REFERENCE.md
+/// A Decision Transformer minibatch and the window sampler of the reference (docs/reference.md
 /// section 3, `get_batch`).
 ///
 /// Sampling (`LengthWeightedWindows`): the reference draws a trajectory with probability

@@ -1,7 +1,7 @@
 #pragma once
 /// @file algo/dt/evaluate.hpp
 /// Return-conditioned rollouts of a Decision Transformer (the reference's
-/// `evaluate_episode_rtg`, REFERENCE.md section 3):
+/// `evaluate_episode_rtg`, docs/reference.md section 3):
 ///   R̂_0 = target / scale
 ///   each step t: append a zero placeholder action; feed the last min(t+1, K) steps of
 ///     normalised states, actions, R̂ and timesteps, left-padded with zeros and masked;

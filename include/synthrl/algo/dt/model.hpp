@@ -1,7 +1,7 @@
 #pragma once
 /// @file algo/dt/model.hpp
 /// Decision Transformer (Chen et al., arXiv:2106.01345) in the variant of the paper's
-/// fine-tuning code (REFERENCE.md sections 2.2 and 3).
+/// fine-tuning code (docs/reference.md sections 2.2 and 3).
 ///
 ///   x  = tokens(batch)                       (B*3K, C)   see algo/dt/tokens.hpp
 ///   h  = transformer(dropout_embd(x), key mask = repeat3(batch.mask))   (B*3K, C)

@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/dt/pretrain_run.hpp
-/// A complete GPT pre-training run in a run directory (CLI.md `synthrl pretrain gpt`):
+/// A complete GPT pre-training run in a run directory (docs/cli.md `synthrl pretrain gpt`):
 ///   config.json     every setting
 ///   progress.csv    one row per `log_every` updates: update, seconds, loss (mean over the
 ///                   window), lr [, val_loss on held-out rows]

@@ -1,6 +1,7 @@
 #pragma once
 /// @file algo/dt/train_run.hpp
-/// A complete Decision Transformer fine-tuning run in a run directory (CLI.md `synthrl train dt`):
+/// A complete Decision Transformer fine-tuning run in a run directory (docs/cli.md
+/// `synthrl train dt`):
 ///   dataset (D4RL HDF5) -> DtTrajectories -> model (baseline, or transferred from a GPT
 ///   pre-training checkpoint with `init`) -> `updates` DtTrainer steps -> every `eval_every`
 ///   updates an evaluation of `eval_episodes` return-conditioned episodes
@@ -13,7 +14,7 @@
 /// the E episodes (the paper's data-ratio study); recorded in config.json, summary.json and the
 /// checkpoint, and resuming with a different fraction or mode is an error.
 ///
-/// Per-environment conditioning (REFERENCE.md section 3; classic control chosen here):
+/// Per-environment conditioning (docs/reference.md section 3; classic control chosen here):
 ///   env          target   rtg scale
 ///   hopper       3600     1000       (the reference's final_target)
 ///   halfcheetah  6000     1000

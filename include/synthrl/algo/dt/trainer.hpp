@@ -1,7 +1,7 @@
 #pragma once
 /// @file algo/dt/trainer.hpp
 /// One Decision Transformer update, as in the reference's `SequenceTrainer.train_step`
-/// (REFERENCE.md section 3):
+/// (docs/reference.md section 3):
 ///   batch  = sampler(data, B, K, Rng(seed, stream = update))     fresh, seekable noise per update
 ///   p      = model(batch)                                         (B*K, A)
 ///   L      = loss(p, batch.actions, batch.mask)                   masked MSE by default
@@ -15,7 +15,7 @@
 /// bit-reproducible.
 ///
 /// The optimiser is built by `make_dt_optimizer`: torch AdamW on every parameter (the
-/// reference's "LM parameter group" exemption never fires, REFERENCE.md section 3 QUIRK) and,
+/// reference's "LM parameter group" exemption never fires, docs/reference.md section 3 QUIRK) and,
 /// when `double_update_timestep` is set, the timestep table listed twice so it receives two
 /// AdamW updates per step like the pre-trained `wpe` in the reference.
 

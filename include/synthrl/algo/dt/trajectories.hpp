@@ -8,7 +8,7 @@
 ///                                                               trajectory e that holds step i)
 ///   timestep[i]    = i - start(e)
 ///
-/// A trajectory ends at a terminal or a timeout (every step kept, REFERENCE.md section 3); the
+/// A trajectory ends at a terminal or a timeout (every step kept, docs/reference.md section 3); the
 /// last one may end with neither. Memory: (N, S) + (N, A) + 2 N scalars of T.
 
 #include <algorithm>

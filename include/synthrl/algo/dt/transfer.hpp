@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/dt/transfer.hpp
-/// Moving a pre-trained GPT LM into a Decision Transformer (REFERENCE.md section 2.2):
+/// Moving a pre-trained GPT LM into a Decision Transformer (docs/reference.md section 2.2):
 ///   kept:      every transformer block and ln_f (names h.<i>.*, ln_f.* -> transformer.*),
 ///              wpe (P, C) -> the DT's timestep table embed_timestep (indexed by env timestep);
 ///   dropped:   wte (V, C) and the LM head tied to it;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/pretrain/next_token.hpp
-/// Next-token pre-training of a `GptLm` on synthetic tokens (REFERENCE.md section 2.1):
+/// Next-token pre-training of a `GptLm` on synthetic tokens (docs/reference.md section 2.1):
 ///   per update k:  tokens (B, L) [, targets (B, L)] = source.next()
 ///                  L = CE(model(tokens)) (next token, or the given targets for Identity/Mapping)
 ///                  lr_k = lr * schedule(k);  transformers.AdamW (eps 1e-6, decay on all params)

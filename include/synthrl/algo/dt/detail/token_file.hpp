@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/dt/detail/token_file.hpp
-/// Loading pre-training tokens from a file (formats of `synthrl generate tokens`, CLI.md):
+/// Loading pre-training tokens from a file (formats of `synthrl generate tokens`, docs/cli.md):
 ///   .csv          one sequence per line, comma-separated ids; with targets two lines per
 ///                 sequence (inputs, then targets)
 ///   .h5 / .hdf5   dataset `tokens` (N, L) int32 and optional `targets`; optional root
