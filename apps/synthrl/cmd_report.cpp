@@ -1,9 +1,14 @@
-// `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex] [--table main|ratio]`
+// `synthrl report RUNS_DIR... [--metric final|best] [--format markdown|csv|latex]
+//      [--table main|ratio|speed] [--stats] [--baseline NAME] [--bootstrap N] [--seed S]`
 //   main:  rows dataset, columns variant (runs on a data fraction x < 1 are the column
 //          "<variant> frac<x>", never pooled with full-data runs);
 //   ratio: the paper's data-ratio study: rows dataset, one column group per variant with a column
-//          per fine-tuning data fraction (config.json's "data_fraction").
-// `synthrl plot RUNS_DIR... --out curves.png|svg [--column normalized_score]`
+//          per fine-tuning data fraction (config.json's "data_fraction");
+//   speed: updates each variant needs to reach 90% of the baseline's final score
+//          (eval/speed_table.hpp);
+//   --stats: IQM and probability of improvement over the baseline with stratified-bootstrap CIs,
+//          per dataset and over all datasets (eval/stats_table.hpp).
+// `synthrl plot RUNS_DIR... --out curves.png|svg [--column normalized_score] [--iqm]`
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -16,117 +21,245 @@
 #include "synthrl/core/check.hpp"  // before gnuplot.hpp, which uses fail<>
 #include "gnuplot.hpp"
 #include "runs.hpp"
+#include "synthrl/eval/aggregate_metrics.hpp"
+#include "synthrl/eval/bootstrap.hpp"
 #include "synthrl/eval/report.hpp"
+#include "synthrl/eval/speed_table.hpp"
+#include "synthrl/eval/stats_table.hpp"
 #include "synthrl/io/run_dir.hpp"
 
 namespace {
 using synthrl::app::find_runs;
 
-// The paper's speed table: the first update at which the mean-over-seeds learning curve of each
-// variant reaches `fraction` x the baseline's final score (mean of its last four evaluations).
-std::string speed_table(const std::vector<std::string>& dirs, const std::string& baseline, double fraction) {
-  std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
-  std::map<std::string, std::vector<double>> base_final;
+// Every run's normalised-score learning curve and final score (runs without the column, such as
+// pre-training runs, are skipped).
+std::vector<synthrl::CurveRecord> learning_curves(const std::vector<std::string>& dirs) {
+  std::vector<synthrl::CurveRecord> out;
   for (const auto& r : find_runs(dirs, "progress.csv")) {
     synthrl::RunDir run(r.dir, true);
     const auto& rows = run.rows();
     if (rows.empty() || !std::any_of(rows.front().values.begin(), rows.front().values.end(),
                                      [](const auto& kv) { return kv.first == "normalized_score"; }))
       continue;
-    for (const auto& row : rows) curves[r.dataset][r.variant_label()][row.update].push_back(synthrl::RunDir::value(row, "normalized_score"));
-    if (r.variant_label() == baseline) base_final[r.dataset].push_back(run.final_of("normalized_score"));
+    synthrl::CurveRecord c{r.dataset, r.variant_label(), {}, run.final_of("normalized_score")};
+    for (const auto& row : rows)
+      c.curve.emplace_back(row.update, synthrl::RunDir::value(row, "normalized_score"));
+    out.push_back(std::move(c));
   }
-  if (base_final.empty())
-    synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--speed-baseline", baseline, "a variant present in the runs");
-  std::set<std::string> variants;
-  for (const auto& [d, vs] : curves)
-    for (const auto& [v, c] : vs) variants.insert(v);
-  std::ostringstream os;
-  os << "| updates to " << static_cast<int>(fraction * 100 + 0.5) << "% of " << baseline << " final";
-  for (const auto& v : variants) os << " | " << v;
-  os << " |\n|---";
-  for (std::size_t i = 0; i < variants.size(); ++i) os << "|---";
-  os << "|\n";
-  for (const auto& [d, vs] : curves) {
-    if (!base_final.count(d)) continue;
-    const double target = fraction * synthrl::aggregate(base_final[d]).mean;
-    os << "| " << d;
-    for (const auto& v : variants) {
-      auto it = vs.find(v);
-      std::int64_t u = -1;
-      if (it != vs.end()) {
-        std::vector<std::pair<std::int64_t, double>> mean;
-        for (const auto& [upd, vals] : it->second) mean.emplace_back(upd, synthrl::aggregate(vals).mean);
-        u = synthrl::updates_to_reach(mean, target);
-      }
-      os << " | " << (u < 0 ? std::string("-") : std::to_string(u));
-    }
-    os << " |\n";
+  return out;
+}
+
+// The variant labels of `names` in table order (sorted), and the baseline among them: `chosen`
+// if given (it must be one of them), else default_baseline.
+std::string pick_baseline(std::vector<std::string> names, const std::string& chosen) {
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  if (chosen.empty()) return synthrl::default_baseline(names);
+  if (std::find(names.begin(), names.end(), chosen) == names.end()) {
+    std::string known;
+    for (const auto& v : names) known += (known.empty() ? "" : ", ") + v;
+    synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--baseline", chosen,
+                                            "a variant of the runs: " + known);
   }
-  return os.str();
+  return chosen;
 }
 
 void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   struct Opts {
     std::vector<std::string> dirs;
-    std::string metric = "final", format = "markdown", table = "main", speed_baseline;
+    std::string metric = "final", format = "markdown", table = "main", baseline, speed_baseline;
     double speed_fraction = 0.9;
+    bool stats = false;
+    std::size_t resamples = 2000;
+    std::uint64_t seed = 0;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = parent.add_subcommand("report", "Paper-style table over seeds from finished runs");
-  cmd->add_option("runs", o->dirs, "Directories holding run directories")->required()->check(CLI::ExistingDirectory);
+  cmd->footer(
+      "--stats: per dataset and over all datasets, for each variant, the IQM (mean of the middle "
+      "50% of runs; floor(n/4) runs dropped at each end) and the probability of improvement "
+      "P(X > baseline) (a run of X beats a run of the baseline, ties 1/2, averaged over "
+      "datasets), each with a 95% percentile CI from --bootstrap stratified resamples (runs "
+      "drawn with replacement within each dataset) seeded by --seed: the same runs and seed "
+      "give the same table.\n--table speed: per dataset, the first update at which each "
+      "variant's mean learning curve over seeds reaches --speed-fraction (90%) of the "
+      "baseline's final score (mean over its seeds of the mean of their last four "
+      "evaluations); \"not reached\" otherwise.\nThe baseline is --baseline, else the first "
+      "variant (sorted) whose name has no '+', else the first variant.");
+  cmd->add_option("runs", o->dirs, "Directories holding run directories")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--metric", o->metric, "final (mean of the last four evaluations) or best")
       ->check(CLI::IsMember({"final", "best"}));
-  cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"markdown", "csv", "latex"}));
+  cmd->add_option("--format", o->format, "Output format")
+      ->check(CLI::IsMember({"markdown", "csv", "latex"}));
   cmd->add_option("--table", o->table,
-                  "main: rows dataset, columns variant; ratio: the paper's data-ratio study, rows dataset, "
-                  "a column group per variant with a column per fine-tuning data fraction (--data-fraction)")
-      ->check(CLI::IsMember({"main", "ratio"}));
-  cmd->add_option("--speed-baseline", o->speed_baseline,
-                  "Instead: updates each variant needs to reach 90% of this variant's final score");
+                  "main: rows dataset, columns variant; ratio: the paper's data-ratio study, rows "
+                  "dataset, a column group per variant with a column per fine-tuning data fraction "
+                  "(--data-fraction); speed: updates each variant needs to reach 90% of the "
+                  "baseline's final score")
+      ->check(CLI::IsMember({"main", "ratio", "speed"}));
+  cmd->add_flag("--stats", o->stats,
+                "Instead of mean ± std: IQM and probability of improvement over the baseline, "
+                "with 95% stratified-bootstrap CIs, per dataset and over all datasets");
+  cmd->add_option("--baseline", o->baseline,
+                  "Baseline variant of --stats and --table speed (default: the first without '+')");
+  cmd->add_option("--bootstrap", o->resamples, "Bootstrap resamples of --stats (default 2000)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->seed, "Seed of the --stats bootstrap (default 0)");
+  cmd->add_option("--speed-baseline", o->speed_baseline, "Same as --table speed --baseline NAME");
   cmd->add_option("--speed-fraction", o->speed_fraction, "Fraction of the baseline's final score")
       ->check(CLI::Range(0.0, 10.0));
   cmd->callback([o, &ctx] {
+    using synthrl::InvalidArgument;
     if (!o->speed_baseline.empty()) {
-      if (o->table != "main")
-        synthrl::fail<synthrl::InvalidArgument>("synthrl report", "--table with --speed-baseline", o->table,
-                                                "main (the speed table is its own table)");
-      std::cout << speed_table(o->dirs, o->speed_baseline, o->speed_fraction);
+      if (o->table != "main" && o->table != "speed")
+        synthrl::fail<InvalidArgument>("synthrl report", "--table with --speed-baseline", o->table,
+                                       "speed (the speed table is its own table)");
+      if (!o->baseline.empty() && o->baseline != o->speed_baseline)
+        synthrl::fail<InvalidArgument>("synthrl report", "--baseline", o->baseline,
+                                       "the --speed-baseline " + o->speed_baseline);
+      o->table = "speed";
+      o->baseline = o->speed_baseline;
+    }
+    if (o->stats && o->table != "main")
+      synthrl::fail<InvalidArgument>("synthrl report", "--table with --stats", o->table,
+                                     "main (--stats is its own table)");
+    if (o->table == "speed") {
+      const auto curves = learning_curves(o->dirs);
+      if (curves.empty())
+        synthrl::fail<synthrl::DataError>(
+            "synthrl report", "no progress.csv with normalized_score under the given directories");
+      std::vector<std::string> names;
+      for (const auto& c : curves) names.push_back(c.variant);
+      const std::string baseline = pick_baseline(names, o->baseline);
+      std::cout << synthrl::SpeedTable(curves, baseline, o->speed_fraction).render(o->format);
       return;
     }
     std::vector<synthrl::RunRecord> recs;
     for (const auto& r : find_runs(o->dirs, "summary.json")) {
+      if (!r.summary.contains(o->metric) || !r.summary[o->metric].is_number()) continue;
       const auto& v = r.summary[o->metric];
-      if (!v.is_number()) continue;
-      if (o->table == "ratio") recs.push_back({r.dataset, r.variant, r.seed, v.get<double>(), r.data_fraction});
-      else recs.push_back({r.dataset, r.variant_label(), r.seed, v.get<double>()});
+      if (o->table == "ratio")
+        recs.push_back({r.dataset, r.variant, r.seed, v.get<double>(), r.data_fraction});
+      else
+        recs.push_back({r.dataset, r.variant_label(), r.seed, v.get<double>()});
     }
     if (recs.empty())
-      synthrl::fail<synthrl::DataError>("synthrl report", "no finished runs (summary.json) under the given directories");
+      synthrl::fail<synthrl::DataError>(
+          "synthrl report", "no finished runs (summary.json) under the given directories");
     const std::string metric = o->metric == "final" ? "Average Last Four" : "Best Score";
-    if (o->table == "ratio") std::cout << synthrl::RatioTable(recs).render(o->format, metric);
-    else std::cout << synthrl::ResultTable(recs).render(o->format, metric);
+    if (o->stats) {
+      std::vector<std::string> names;
+      for (const auto& r : recs) names.push_back(r.variant);
+      synthrl::BootstrapOptions boot;
+      boot.resamples = o->resamples;
+      boot.seed = o->seed;
+      std::cout << synthrl::StatsTable(recs, pick_baseline(names, o->baseline), boot)
+                       .render(o->format, metric);
+    } else if (o->table == "ratio") {
+      std::cout << synthrl::RatioTable(recs).render(o->format, metric);
+    } else {
+      std::cout << synthrl::ResultTable(recs).render(o->format, metric);
+    }
     (void)ctx;
   });
+}
+
+// curves[dataset][variant][update] -> the values of the variant's runs (seeds) at that update.
+using Curves =
+    std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>>;
+
+// A gnuplot single-quoted string ('' stands for a quote inside).
+std::string gnuplot_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
+// `plot --iqm`: one panel, per variant the IQM over datasets x runs of the column at each update
+// with its stratified-bootstrap CI band (eval/bootstrap.hpp: runs resampled within each dataset,
+// every point from its own Rng(seed)). A point needs runs of the variant on every dataset at that
+// update; a variant with none is left out. Returns the curves drawn.
+std::size_t plot_iqm(const Curves& curves, const std::filesystem::path& out,
+                     const std::filesystem::path& data_dir, const std::string& column,
+                     const std::string& title, const synthrl::BootstrapOptions& boot,
+                     std::ostringstream& gp) {
+  std::set<std::string> variants;
+  for (const auto& [d, vs] : curves)
+    for (const auto& [v, points] : vs) variants.insert(v);
+  gp << synthrl::app::gnuplot_terminal(out, 720, 480, "synthrl plot");
+  gp << "set output '" << synthrl::app::gnuplot_temp_output(out).string() << "'\n";
+  const std::string what = "IQM over " + std::to_string(curves.size()) + " datasets, " +
+                           synthrl::format_percent(boot.level) + " stratified-bootstrap CI";
+  gp << "set title " << gnuplot_quote(title.empty() ? what : title) << " noenhanced\n"
+     << "set xlabel 'updates'\nset ylabel " << gnuplot_quote("IQM of " + column)
+     << " noenhanced\nset key top left\nset grid\nset style fill transparent solid 0.2 noborder\n";
+  std::size_t drawn = 0;
+  std::string plot;
+  for (const auto& v : variants) {
+    std::set<std::int64_t> updates;
+    for (const auto& [d, vs] : curves)
+      if (auto it = vs.find(v); it != vs.end())
+        for (const auto& [u, vals] : it->second) updates.insert(u);
+    std::ostringstream rows;
+    rows.precision(17);
+    for (std::int64_t u : updates) {
+      synthrl::TaskScores scores;  // [dataset][run], scores sorted
+      for (const auto& [d, vs] : curves) {
+        auto it = vs.find(v);
+        if (it == vs.end() || !it->second.count(u)) break;
+        scores.push_back(it->second.at(u));
+        std::sort(scores.back().begin(), scores.back().end());
+      }
+      if (scores.size() != curves.size()) continue;
+      const auto e = synthrl::bootstrap_estimate(scores, synthrl::aggregate_iqm, boot);
+      rows << u << " " << e.point << " " << e.lower << " " << e.upper << " "
+           << synthrl::total_runs(scores) << "\n";
+    }
+    if (rows.str().empty()) continue;
+    const auto f = data_dir / ("iqm" + std::to_string(drawn) + ".dat");
+    std::ofstream(f) << "# update iqm ci_lower ci_upper runs (" << v << ")\n" << rows.str();
+    const auto lc = std::to_string(drawn + 1);
+    plot += (drawn ? ", " : "") + gnuplot_quote(f.string()) + " u 1:3:4 w filledcurves lc " + lc +
+            " notitle, '' u 1:2 w linespoints lw 2 pt 7 ps 0.5 lc " + lc + " title " +
+            gnuplot_quote(v) + " noenhanced";
+    ++drawn;
+  }
+  if (!drawn)
+    synthrl::fail<synthrl::DataError>("synthrl plot --iqm",
+                                      "no variant has runs on every dataset at a common update");
+  gp << "plot " << plot << "\nset output\n";
+  return drawn;
 }
 
 void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
   struct Opts {
     std::vector<std::string> dirs;
     std::string out, column = "normalized_score", title;
+    bool iqm = false;
+    std::size_t resamples = 2000;
+    std::uint64_t seed = 0;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = parent.add_subcommand("plot", "Learning curves (mean ± std over seeds) with gnuplot");
+  auto* cmd = parent.add_subcommand(
+      "plot", "Learning curves (mean ± std over seeds; --iqm: IQM over datasets) with gnuplot");
   cmd->add_option("runs", o->dirs, "Directories holding run directories")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", o->out, "Output image (.png or .svg)")->required();
   cmd->add_option("--column", o->column, "progress.csv column to plot");
   cmd->add_option("--title", o->title, "Figure title");
+  cmd->add_flag("--iqm", o->iqm,
+                "Instead: one panel, per variant the IQM over all datasets and runs at each update "
+                "with a 95% stratified-bootstrap CI band");
+  cmd->add_option("--bootstrap", o->resamples, "Bootstrap resamples per --iqm point (default 2000)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o->seed, "Seed of the --iqm bootstrap (default 0)");
   cmd->callback([o, &ctx] {
     namespace fs = std::filesystem;
     const fs::path out(o->out);
     (void)synthrl::app::gnuplot_terminal(out, 1, 1, "synthrl plot");  // reject bad extensions first
     // curves[dataset][variant][update] -> values over seeds
-    std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>> curves;
+    Curves curves;
     for (const auto& r : find_runs(o->dirs, "progress.csv")) {
       synthrl::RunDir run(r.dir, true);
       // Runs without the column (e.g. pre-training runs, which log losses only) are not curves.
@@ -143,6 +276,20 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     const fs::path data_dir = dir / (out.stem().string() + "_data");
     fs::create_directories(data_dir);
     std::ostringstream gp;
+    if (o->iqm) {
+      synthrl::BootstrapOptions boot;
+      boot.resamples = o->resamples;
+      boot.seed = o->seed;
+      const std::size_t drawn = plot_iqm(curves, out, data_dir, o->column, o->title, boot, gp);
+      const fs::path script = data_dir / "plot.gp";
+      synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
+      ctx.emit({{"plot", out.string()},
+                {"panels", 1},
+                {"curves", drawn},
+                {"datasets", curves.size()},
+                {"script", script.string()}});
+      return;
+    }
     const std::size_t panels = curves.size();
     const std::size_t cols = panels < 3 ? panels : 3, rows = (panels + cols - 1) / cols;
     gp << synthrl::app::gnuplot_terminal(out, 480 * static_cast<int>(cols), 360 * static_cast<int>(rows),

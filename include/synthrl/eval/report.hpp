@@ -3,7 +3,8 @@
 /// Paper-style result tables: rows per dataset, columns per variant, "mean ± std over seeds" of a
 /// per-run metric (final or best normalised score), an Average row (mean over datasets of the
 /// per-dataset means; its ± is the mean of the per-dataset stds, as the paper's tables), and the
-/// best entry of each row marked. Output as markdown, csv or LaTeX.
+/// best entry of each row marked. Output as markdown, csv or LaTeX (labels through latex_escape,
+/// eval/escape.hpp).
 /// Also: updates needed to reach 90% of the baseline's final score (the paper's speed table), and
 /// the paper's data-ratio study as a table (RatioTable): rows per dataset, one column group per
 /// variant with a column per fine-tuning data fraction, the best variant of each (row, fraction)
@@ -22,6 +23,7 @@
 
 #include "synthrl/core/format.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/eval/escape.hpp"
 
 namespace synthrl {
 
@@ -33,6 +35,14 @@ struct RunRecord {
   double value = 0.0;   ///< the chosen metric (final or best)
   double fraction = 1.0;  ///< fraction of the offline data fine-tuned on (RatioTable columns)
 };
+
+/// The baseline of a comparison among `variants` (in table order): the first whose name has no
+/// '+' (CQL among CQL+MDP, CQL), else the first; "" when there are none.
+inline std::string default_baseline(const std::vector<std::string>& variants) {
+  for (const auto& v : variants)
+    if (v.find('+') == std::string::npos) return v;
+  return variants.empty() ? std::string() : variants.front();
+}
 
 /// Fractions in run-directory names and table headers: the shortest exact decimal ("0.25").
 inline std::string format_fraction(double x) { return shortest_decimal(x); }
@@ -99,7 +109,7 @@ std::string latex_rows(const Rows& all, Best best_of) {
     if (r + 1 == all.size()) s += "\\hline\n";
     const auto& [name, cells] = all[r];
     const auto best = best_of(cells);
-    s += name;
+    s += latex_escape(name);
     for (std::size_t i = 0; i < cells.size(); ++i) {
       const auto& c = cells[i];
       if (!c.n) {
@@ -208,8 +218,9 @@ class ResultTable {
     return s;
   }
   std::string render_latex(const std::string& metric) const {
-    std::string s = "\\begin{tabular}{l" + std::string(variants_.size(), 'c') + "}\n" + metric;
-    for (const auto& v : variants_) s += " & " + v;
+    std::string s =
+        "\\begin{tabular}{l" + std::string(variants_.size(), 'c') + "}\n" + latex_escape(metric);
+    for (const auto& v : variants_) s += " & " + latex_escape(v);
     s += " \\\\\n\\hline\n";
     s += report_detail::latex_rows(rows(), [this](const auto& cells) { return best_mask(cells); });
     return s + "\\end{tabular}\n";
@@ -354,8 +365,9 @@ class RatioTable {
     std::string spec = "l";
     for (const auto& g : groups) spec += "|" + std::string(g.second, 'c');
     std::string s = "\\begin{tabular}{" + spec + "}\n";
-    for (const auto& g : groups) s += " & \\multicolumn{" + std::to_string(g.second) + "}{c}{" + g.first + "}";
-    s += " \\\\\n" + metric;
+    for (const auto& g : groups)
+      s += " & \\multicolumn{" + std::to_string(g.second) + "}{c}{" + latex_escape(g.first) + "}";
+    s += " \\\\\n" + latex_escape(metric);
     for (const auto& c : columns_) {
       std::string p = format_percent(c.fraction);
       p.insert(p.size() - 1, "\\");
