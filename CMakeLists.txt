@@ -36,12 +36,12 @@ add_library(synthrl_dev_flags INTERFACE)
 target_compile_options(synthrl_dev_flags INTERFACE -Wall -Wextra -Wpedantic
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${SYNTHRL_WERROR}>:-Werror>)
-# Native code: AVX2/AVX-512 + FMA kernels in Eigen's products (3-4x the SSE2 baseline). Floating
-# point contraction stays off so scalar code (the bit-exact generators) rounds as in numpy.
+# Native code for synthrl's own programs: synthrl::native (cmake/synthrl_components.cmake).
 # GCC < 13 warns falsely inside its own AVX-512 headers (GCC bug 105593) and Eigen's packet code.
 if(SYNTHRL_NATIVE)
   set(_old_gcc "$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>")
-  target_compile_options(synthrl_dev_flags INTERFACE -march=native -ffp-contract=off
+  target_link_libraries(synthrl_dev_flags INTERFACE synthrl_native)
+  target_compile_options(synthrl_dev_flags INTERFACE
     $<${_old_gcc}:-Wno-uninitialized -Wno-maybe-uninitialized>)
 endif()
 if(SYNTHRL_SANITIZE)

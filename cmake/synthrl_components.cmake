@@ -2,6 +2,7 @@
 #   synthrl::hdf5    HDF5 C library (datasets, checkpoints, HDF5 token/transition files)
 #   synthrl::mujoco  Debian's libmujoco-dev (locomotion environments)
 #   synthrl::openmp  OpenMP, for multi-threaded Eigen products (opt-in)
+#   synthrl::native  the compile flags of synthrl's own programs and speed figures (opt-in)
 # Each is created only when its dependency is found; SYNTHRL_HAVE_<X> tells which exist.
 
 # HDF5: found directly (header + library) so neither synthrl nor its consumers need the C
@@ -50,4 +51,16 @@ if(OpenMP_CXX_FOUND)
 else()
   set(SYNTHRL_HAVE_OPENMP OFF)
 endif()
+# Native code (opt-in, GCC and Clang): -march=native gives Eigen's products AVX2/AVX-512 + FMA
+# kernels (3-4x the SSE2 baseline) and, on AVX-512 CPUs, synthrl's own GEMM kernel; floating-point
+# contraction stays off so scalar code (the bit-exact generators) rounds as in numpy. Binaries
+# then run only on CPUs like the build machine's.
+add_library(synthrl_native INTERFACE)
+set_target_properties(synthrl_native PROPERTIES EXPORT_NAME native)
+add_library(synthrl::native ALIAS synthrl_native)
+target_link_libraries(synthrl_native INTERFACE synthrl)
+target_compile_options(synthrl_native INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-march=native -ffp-contract=off>)
+list(APPEND SYNTHRL_EXPORTED synthrl_native)
+
 message(STATUS "synthrl: hdf5=${SYNTHRL_HAVE_HDF5} mujoco=${SYNTHRL_HAVE_MUJOCO} openmp=${SYNTHRL_HAVE_OPENMP}")

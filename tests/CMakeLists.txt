@@ -20,7 +20,7 @@ endfunction()
 file(GLOB _areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${_areas})
   get_filename_component(_name ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT _name STREQUAL "consumer")
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT _name MATCHES "^(consumer|readme)$")
     add_subdirectory(${dir})
   endif()
 endforeach()
@@ -36,6 +36,15 @@ if(SYNTHRL_INSTALL)
                    --build-generator ${CMAKE_GENERATOR}
                    --build-options -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_BUILD_TYPE=Release
                    --test-command consumer)
+  # The README's library example, compiled from README.md against the installed package and run.
+  add_test(NAME packaging.readme_example
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test
+                   ${CMAKE_CURRENT_SOURCE_DIR}/readme ${CMAKE_CURRENT_BINARY_DIR}/readme
+                   --build-generator ${CMAKE_GENERATOR}
+                   --build-options -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_BUILD_TYPE=Release
+                                   -DSYNTHRL_README=${PROJECT_SOURCE_DIR}/README.md
+                   --test-command readme_example)
   set_tests_properties(packaging.install PROPERTIES FIXTURES_SETUP synthrl_installed LABELS packaging)
-  set_tests_properties(packaging.consumer PROPERTIES FIXTURES_REQUIRED synthrl_installed LABELS packaging)
+  set_tests_properties(packaging.consumer packaging.readme_example PROPERTIES
+                       FIXTURES_REQUIRED synthrl_installed LABELS packaging)
 endif()
