@@ -13,6 +13,8 @@ option(SYNTHRL_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
 option(SYNTHRL_WERROR "Treat warnings of project code as errors" OFF)
 option(SYNTHRL_SANITIZE "Build project code with ASan + UBSan" OFF)
 option(SYNTHRL_NATIVE "Compile synthrl's own programs (apps, tests, benchmarks, examples) for this CPU" ON)
+option(SYNTHRL_BUILD_PYTHON "Build the Python module when Python headers and pybind11 are found"
+       ${PROJECT_IS_TOP_LEVEL})
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
@@ -50,6 +52,10 @@ if(SYNTHRL_SANITIZE)
   target_link_options(synthrl_dev_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+# The Python module (python/, before tests/ so that tests/python sees its target).
+if(SYNTHRL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(SYNTHRL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
