@@ -173,3 +173,28 @@ TEST_CASE("collect_dataset: MountainCar expert data ends at terminals", "[collec
   CHECK(term >= 10);
   CHECK(r.mean_episode_return > 80);
 }
+
+TEST_CASE("ReplaySubsample: every rollout while they fit, then every 2^k-th from the whole run",
+          "[collect]") {
+  auto rollout = [](Index id, Index length) {
+    EpisodeRecord e;
+    e.rewards = Vec<double>::Constant(length, static_cast<double>(id));
+    return e;
+  };
+  auto ids = [](const detail::ReplaySubsample& r) {
+    std::vector<Index> out;
+    for (const auto& e : r.kept()) out.push_back(static_cast<Index>(e.rewards(0)));
+    return out;
+  };
+  detail::ReplaySubsample fits(100);
+  for (Index i = 0; i < 10; ++i) fits.add(rollout(i, 10));  // exactly 100 rows
+  CHECK(ids(fits) == std::vector<Index>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9});
+  detail::ReplaySubsample thinned(100);
+  for (Index i = 0; i < 45; ++i) thinned.add(rollout(i, 10));  // 450 rows: stride 4 and 8
+  // Stride 4 would keep 0, 4, ..., 44 (12 rollouts, 120 rows > 100), so the stride is 8.
+  CHECK(ids(thinned) == std::vector<Index>{0, 8, 16, 24, 32, 40});
+  detail::ReplaySubsample one(5);
+  one.add(rollout(0, 7));  // a single rollout longer than the budget stays (the builder cuts it)
+  one.add(rollout(1, 3));
+  CHECK(ids(one) == std::vector<Index>{0});
+}

@@ -9,7 +9,9 @@
 ///   medium         the first ARS policy whose evaluation reaches medium_fraction × expert_target
 ///                  (D4RL: SAC stopped at about 1/3 of expert); N transitions of it
 ///   medium-replay  every training rollout of that ARS run up to the medium policy (D4RL: the
-///                  replay buffer of the medium run), at most N transitions
+///                  replay buffer of the medium run); when they hold more than N transitions,
+///                  every 2^k-th rollout for the smallest k that fits (ARS needs far more steps
+///                  than SAC, so the buffer spans the whole run instead of its first N rows)
 ///   medium-expert  complete medium episodes up to N/2 rows, then expert transitions up to N
 /// Classic-control tasks use their scripted expert instead of ARS: medium mixes it with uniform
 /// random actions (probability ε, chosen so the score is ≈ medium_fraction of the way from random

@@ -95,6 +95,43 @@ Dataset collect_scripted(E& env, const std::string& name, const CollectConfig& c
   return b.build("scripted", 0);
 }
 
+/// The rollouts of a training run, thinned to fit `rows`: every rollout while they fit, else
+/// every 2^k-th one (rollout index i with i % 2^k == 0) for the smallest k that fits, so a long
+/// run is sampled evenly from start to end instead of cut after its first rows.
+class ReplaySubsample {
+ public:
+  explicit ReplaySubsample(Index rows) : cap_(rows) {}
+  void add(EpisodeRecord&& e) {
+    const std::uint64_t id = next_++;
+    if (id % stride_ != 0) return;
+    rows_ += e.length();
+    ids_.push_back(id);
+    kept_.push_back(std::move(e));
+    while (rows_ > cap_ && kept_.size() > 1) thin();
+  }
+  /// The kept rollouts in training order (a single rollout longer than `rows` is cut later).
+  [[nodiscard]] const std::vector<EpisodeRecord>& kept() const { return kept_; }
+
+ private:
+  void thin() {  // double the stride: keep the rollouts whose id is a multiple of it
+    stride_ *= 2;
+    std::size_t w = 0;
+    rows_ = 0;
+    for (std::size_t r = 0; r < kept_.size(); ++r) {
+      if (ids_[r] % stride_ != 0) continue;
+      ids_[w] = ids_[r];
+      kept_[w] = std::move(kept_[r]);
+      rows_ += kept_[w++].length();
+    }
+    ids_.resize(w);
+    kept_.resize(w);
+  }
+  Index cap_, rows_ = 0;
+  std::uint64_t next_ = 0, stride_ = 1;
+  std::vector<std::uint64_t> ids_;  // training-order index of each kept rollout
+  std::vector<EpisodeRecord> kept_;
+};
+
 /// Locomotion: ARS behaviour policies.
 template <PhysicsEnvironment E, class Factory>
 Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig& cfg,
@@ -113,9 +150,10 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
   Ars<E> ars(make, acfg);
   D4rlBuilder b(cfg.transitions);
   bool recording = cfg.kind == DatasetKind::MediumReplay;
+  ReplaySubsample replay(cfg.transitions);
   if (recording)
     ars.set_recorder([&](EpisodeRecord&& e) {
-      if (recording) b.add(e);
+      if (recording) replay.add(std::move(e));
     });
 
   std::optional<LinearPolicy> medium, expert, best;
@@ -182,6 +220,7 @@ Dataset collect_ars(Factory& make, const std::string& name, const CollectConfig&
     rep.behaviour_return = rep.medium_return;
     rep.medium_policy = *medium;
     // The replay buffer of the run up to the medium policy (its iteration).
+    for (const EpisodeRecord& e : replay.kept()) b.add(e);
     return b.build("ARS", medium_it);
   }
   E& env = ars.env();
