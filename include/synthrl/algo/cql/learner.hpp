@@ -1,8 +1,8 @@
 #pragma once
 /// @file algo/cql/learner.hpp
-/// One SAC+CQL update exactly in the order of REFERENCE.md section 6.1 (YG SimpleSAC
-/// `ConservativeSAC.train`), with every random number supplied by the caller (`CqlNoise`), so the
-/// update can be compared with an independent implementation fed the same noise.
+/// One SAC+CQL update exactly in the order of docs/reference.md section 6.1, with every random
+/// number supplied by the caller (`CqlNoise`), so the update can be compared with an independent
+/// implementation fed the same noise (tools/cql_oracle.py).
 ///
 /// With a batch (s, a, r, s', d) of B rows and n = cql_n_actions:
 ///   1. (a~, log pi) = pi(s; eps_pi)                                   reparameterised
@@ -106,7 +106,8 @@ struct LogAlpha {
 /// Networks, optimisers and the update of SAC+CQL.
 /// @tparam T float or double.
 /// @tparam Reg a `ConservativeRegulariser` (default CQL(H) with importance sampling).
-/// @tparam Target a `TargetRule` (default Safe Q; q_max = +inf disables it).
+/// @tparam Target a `TargetRule` (default Safe Q; q_max = +inf disables it; any rule works, and
+///         set_q_max exists for the rules with a bound, `BoundedTargetRule`).
 template <std::floating_point T, ConservativeRegulariser<T> Reg = CqlH,
           TargetRule<T> Target = SafeQTarget>
 class CqlLearner {
@@ -137,8 +138,12 @@ class CqlLearner {
   Target& target_rule() { return target_rule_; }
   const Target& target_rule() const { return target_rule_; }
   Reg& regulariser() { return reg_; }
-  /// Safe-Q bound (+inf: off).
-  void set_q_max(double q_max) { target_rule_.q_max = q_max; }
+  /// Safe-Q bound (+inf: off); only for target rules that have one.
+  void set_q_max(double q_max)
+    requires BoundedTargetRule<Target>
+  {
+    target_rule_.q_max = q_max;
+  }
 
   /// Targets <- critics (after pre-training or loading critics).
   void hard_update_targets() {

@@ -1,10 +1,10 @@
 #pragma once
 /// @file algo/cql/policies.hpp
-/// Behaviour policies of the CQL learner (STYLE.md section 5): the conservative regulariser and
-/// the rule applied to the bootstrapped target.
+/// Behaviour policies of the CQL learner: the conservative regulariser and the rule applied to
+/// the bootstrapped target.
 ///
-/// CQL(H) with importance sampling (arXiv:2006.04779 appendix F; REFERENCE.md section 6.1 step 6),
-/// for one critic, with B states and n actions of each kind evaluated at s:
+/// CQL(H) with importance sampling (docs/reference.md section 6.1 step 6), for one critic, with
+/// B states and n actions of each kind evaluated at s:
 ///   z_{k,i} = Q(s_i, a_{k,i}) - log d_k(a_{k,i})   k over [n uniform | n pi(s') | n pi(s)]
 ///             log d = log(0.5^A) for uniform actions, log pi(a|s') and log pi(a|s) otherwise
 ///   lse_i   = t * logsumexp_k(z_{k,i} / t)
@@ -14,7 +14,8 @@
 /// logsumexp (the CQL(H) variant of the reference code with cql_importance_sample=False).
 ///
 /// Target rules: `PlainTarget` leaves y = min(Q1', Q2')(s', a') alone; `SafeQTarget` clamps it
-/// from above at q_max (Safe Q, REFERENCE.md section 6.2; no lower clamp).
+/// from above at q_max (Safe Q, docs/reference.md section 6.2; no lower clamp). Rules with a
+/// bound (`BoundedTargetRule`: a `q_max` member) are the ones CqlLearner::set_q_max accepts.
 
 #include <algorithm>
 #include <cmath>
@@ -98,6 +99,13 @@ concept TargetRule = requires(const P& p, Vec<T>& y) { p.apply(y); };
 struct PlainTarget {
   template <class T>
   void apply(Vec<T>&) const {}
+};
+
+/// A target rule with an upper bound q_max (+inf: none) that the trainer sets.
+template <class P>
+concept BoundedTargetRule = requires(P& p, double q) {
+  p.q_max = q;
+  { p.q_max } -> std::convertible_to<double>;
 };
 
 /// Safe Q: y <- min(y, q_max). q_max = +inf disables it.

@@ -1,6 +1,6 @@
 #pragma once
 /// @file algo/cql/trainer.hpp
-/// Offline CQL training on a fixed transition set (REFERENCE.md section 6): minibatches of B
+/// Offline CQL training on a fixed transition set (docs/reference.md section 6): minibatches of B
 /// transitions drawn uniformly with replacement, all noise from one seeded stream, evaluation
 /// with the deterministic action tanh(mean).
 ///
@@ -93,7 +93,9 @@ class CqlTrainer {
         learner_(cfg_, init_rng_),
         rng_(cfg.seed, 2),
         data_(data) {
-    if (cfg_.safe_q) learner_.set_q_max(cfg_.safe_q_factor * data.max_reward());
+    if constexpr (BoundedTargetRule<Target>) {
+      if (cfg_.safe_q) learner_.set_q_max(cfg_.safe_q_factor * data.max_reward());
+    }
     batch_.resize(cfg_.batch, cfg_.obs_dim, cfg_.act_dim);
     noise_.resize(cfg_.batch, cfg_.act_dim, cfg_.cql_n_actions);
   }
@@ -161,7 +163,11 @@ class CqlTrainer {
   Rng& rng() { return rng_; }
   std::int64_t updates() const { return updates_; }
   void set_updates(std::int64_t u) { updates_ = u; }
-  double q_max() const { return learner_.target_rule().q_max; }
+  /// The clamp of the bootstrapped target (+inf: none, also for rules without a bound).
+  double q_max() const {
+    if constexpr (BoundedTargetRule<Target>) return learner_.target_rule().q_max;
+    else return std::numeric_limits<double>::infinity();
+  }
 
  private:
   static CqlConfig checked(const CqlConfig& cfg, const CqlData<T>& data) {

@@ -1,10 +1,11 @@
 #pragma once
 /// @file algo/pretrain/forward_dynamics.hpp
 /// Forward-dynamics pre-training of both CQL critics on synthetic transitions
-/// (REFERENCE.md section 5):
+/// (docs/reference.md section 5):
 ///
-///   batch: B ids (s, a, s') drawn uniformly with replacement, turned into vectors by the
-///          index-to-vector tables: x = concat(S_vec[s], A_vec[a]) (B, dS + dA), y = S_vec[s'] (B, dS)
+///   batch: B ids (s, a, s') drawn uniformly with replacement (or given: step(rows)), turned
+///          into vectors by the index-to-vector tables:
+///          x = concat(S_vec[s], A_vec[a]) (B, dS + dA),  y = S_vec[s'] (B, dS)
 ///   loss:  L = sum_{i=1,2} mean((hidden_to_next_obs_i(h_i(x)) - y)^2)    (mean over B x dS)
 ///          dL/dpred_i = 2 (pred_i - y) / (B dS)
 ///   step:  one Adam over the parameters of both critics (the CQL Q optimiser itself, so its
@@ -88,18 +89,32 @@ class ForwardDynamicsPretrainer {
             c2.input_dim(), c1.input_dim());
     x_.resize(cfg_.batch, c1.input_dim());
     y_.resize(cfg_.batch, c1.obs_dim());
+    rows_.resize(static_cast<std::size_t>(cfg_.batch));
   }
 
-  /// One update; returns L (sum of both critics' MSE). NumericalError on a non-finite loss
-  /// (before the optimiser step).
+  /// One update on B transitions drawn uniformly with replacement; returns L (sum of both
+  /// critics' MSE). NumericalError on a non-finite loss (before the optimiser step).
   double step() {
+    const std::uint64_t N = static_cast<std::uint64_t>(data_.size());
+    for (Index& k : rows_) k = static_cast<Index>(rng_.below(N));
+    return step(rows_);
+  }
+
+  /// One update on the transitions `rows` (B indices into the data, repeats allowed); the
+  /// gradients of its loss stay in the critics until the next step.
+  double step(std::span<const Index> rows) {
     const detail::EigenSingleThread single;  // the lanes are the parallelism
     const Index B = cfg_.batch, dS = y_.cols();
-    const std::uint64_t N = static_cast<std::uint64_t>(data_.size());
+    const char* where = "ForwardDynamicsPretrainer::step";
+    require(static_cast<Index>(rows.size()) == B, where, "rows", rows.size(), B);
     const Mat<float>& St = *data_.state_table;
     const Mat<float>& At = *data_.action_table;
     for (Index i = 0; i < B; ++i) {
-      const std::size_t k = static_cast<std::size_t>(rng_.below(N));
+      const Index row = rows[static_cast<std::size_t>(i)];
+      if (row < 0 || row >= data_.size())
+        fail<OutOfRange>(where, "transition row", row,
+                         "in [0, " + std::to_string(data_.size()) + ")");
+      const std::size_t k = static_cast<std::size_t>(row);
       x_.row(i).head(dS) = St.row(data_.states[k]).template cast<T>();
       x_.row(i).tail(x_.cols() - dS) = At.row(data_.actions[k]).template cast<T>();
       y_.row(i) = St.row(data_.next_states[k]).template cast<T>();
@@ -136,6 +151,7 @@ class ForwardDynamicsPretrainer {
   Rng rng_;
   detail::TwoLane lanes_;
   detail::LaneHelp help_;  // a lane done with its critic helps the other's
+  std::vector<Index> rows_;  // (B) transitions of the drawn batch
   Mat<T> x_;     // (B, dS + dA)
   Mat<T> y_;     // (B, dS)
   Mat<T> d_[2];  // (B, dS)
