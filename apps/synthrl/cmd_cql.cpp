@@ -305,7 +305,7 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   tr->add_option("--min-q-weight", to->min_q_weight, "CQL weight")->capture_default_str()->check(CLI::NonNegativeNumber);
   tr->add_option("--seed", to->seed, "Seed (also picks the episodes of --fraction-mode random)")->capture_default_str();
   synthrl::app::add_fraction_options(tr, to->data_fraction, to->fraction_mode);
-  tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at 100 x max reward (default on)");
+  tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at max(max reward, 0) / (1 - discount), an upper bound on Q for any reward sign (100 x max reward when it is positive; default on)");
   tr->add_option("--threads", to->threads, "1, or 2+ for the two critics on two lanes")->capture_default_str()->check(CLI::PositiveNumber);
   tr->add_option("--out", to->out, "Run directory")->required();
   tr->add_flag("--resume", to->resume, "Continue from RUN_DIR/checkpoint.h5");

@@ -1,5 +1,6 @@
 synthrl_add_test(test_cql_update SOURCES test_cql_update.cpp LABELS cql)
 synthrl_add_test(test_cql_alloc SOURCES test_cql_alloc.cpp LABELS cql)
+synthrl_add_test(test_cql_safe_q SOURCES test_cql_safe_q.cpp LABELS cql)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_cql_train SOURCES test_cql_train.cpp LIBS synthrl::hdf5 LABELS cql)
   # The learning check is hidden from the default run (tag [.slow]); ctest runs it as "slow".

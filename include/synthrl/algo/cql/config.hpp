@@ -1,10 +1,11 @@
 #pragma once
 /// @file algo/cql/config.hpp
-/// Runtime configuration of SAC+CQL (arXiv:2006.04779) with the reference defaults of
-/// REFERENCE.md section 6.1: 2x256 critics and actor, cql_n_actions 3, min-Q weight 5,
+/// Runtime configuration of SAC+CQL with the reference defaults of docs/reference.md
+/// section 6.1: 2x256 critics and actor, cql_n_actions 3, min-Q weight 5,
 /// lr 3e-4 everywhere, gamma 0.99, soft target 5e-3 every update, automatic alpha with target
 /// entropy -act_dim, dataset actions clipped to +-0.999, batch 256, 1M updates, evaluation every
-/// 5000 updates with 10 episodes, no backup entropy, Safe-Q on.
+/// 5000 updates with 10 episodes, no backup entropy, Safe-Q on (section 6.2; the bound
+/// max(r_max, 0) / (1 - discount) of policies.hpp, 100 r_max on the reference's data).
 
 #include <cmath>
 #include <cstdint>
@@ -39,8 +40,8 @@ struct CqlConfig {
   bool backup_entropy = false;              ///< subtract alpha log pi(a'|s') in the target
   double action_clip = 0.999;               ///< dataset actions clipped to +-action_clip
   double reward_scale = 1.0, reward_bias = 0.0;
-  bool safe_q = true;                       ///< clamp the bootstrapped target at q_max
-  double safe_q_factor = 100.0;             ///< q_max = factor * max dataset reward
+  bool safe_q = true;  ///< clamp the target at q_max = max(r_max, 0) / (1 - discount) (needs
+                       ///< discount < 1 when r_max > 0; CqlTrainer refuses otherwise)
   double log_std_multiplier_init = 1.0, log_std_offset_init = -1.0;
   std::int64_t updates = 1'000'000;
   std::int64_t eval_every = 5000;
@@ -75,7 +76,6 @@ struct CqlConfig {
     check_positive(where, "fixed_alpha", fixed_alpha);
     require(action_clip > 0 && action_clip <= 1, where, "action_clip", action_clip,
             "in (0, 1]");
-    check_positive(where, "safe_q_factor", safe_q_factor);
     require(updates >= 0, where, "updates", updates, ">= 0");
     require(eval_every >= 1, where, "eval_every", eval_every, ">= 1");
     require(eval_episodes >= 0, where, "eval_episodes", eval_episodes, ">= 0");
@@ -110,7 +110,7 @@ struct CqlConfig {
         .set("reward_scale", reward_scale)
         .set("reward_bias", reward_bias)
         .set("safe_q", safe_q)
-        .set("safe_q_factor", safe_q_factor)
+        .set("safe_q_bound", "max(r_max, 0) / (1 - discount)")
         .set("log_std_multiplier_init", log_std_multiplier_init)
         .set("log_std_offset_init", log_std_offset_init)
         .set("updates", updates)

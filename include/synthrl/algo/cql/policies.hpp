@@ -16,12 +16,27 @@
 /// Target rules: `PlainTarget` leaves y = min(Q1', Q2')(s', a') alone; `SafeQTarget` clamps it
 /// from above at q_max (Safe Q, docs/reference.md section 6.2; no lower clamp). Rules with a
 /// bound (`BoundedTargetRule`: a `q_max` member) are the ones CqlLearner::set_q_max accepts.
+///
+/// The Safe-Q bound (safe_q_bound). Every reward is r <= r+ = max(r_max, 0), and a Q value is a
+/// discounted sum of rewards, cut short at a terminal (the missing terms count as 0 <= r+) or
+/// continued past a timeout through the bootstrap Q(s') (which obeys the same bound):
+///   Q(s, a) = E[sum_t gamma^t r_t] <= sum_{t >= 0} gamma^t r+ = r+ / (1 - gamma)    (gamma < 1)
+/// so clamping the target there never cuts a true value. r+ rather than r_max: with negative
+/// rewards an episode that ends early sums fewer negative terms, so r_max / (1 - gamma) and
+/// 100 r_max lie below true values (the valid bound is then 0). With r_max > 0 and gamma = 0.99
+/// the bound is 100 r_max, the reference's value (docs/reference.md section 6.2). It bounds the
+/// reward return only: with backup_entropy the soft value adds -alpha log pi terms it does not
+/// cover.
 
 #include <algorithm>
 #include <cmath>
 #include <concepts>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 
+#include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
 
 namespace synthrl {
@@ -107,6 +122,50 @@ concept BoundedTargetRule = requires(P& p, double q) {
   p.q_max = q;
   { p.q_max } -> std::convertible_to<double>;
 };
+
+namespace detail {
+
+/// 1 - g for g in [0, 1), g read as its shortest decimal D 10^-k (the setting it was written
+/// as): (10^k - D) 10^-k, rounded once. 0.99 gives 0.01, where the double 1 - 0.99 is
+/// 0.010000000000000009 (0.99 is not exact). Falls back to 1 - g beyond 18 decimal places.
+inline double one_minus_decimal(double g) {
+  char text[40];
+  int digits = 1;
+  for (; digits < 17; ++digits) {  // fewest significant digits that read back as g
+    std::snprintf(text, sizeof text, "%.*e", digits - 1, g);
+    if (std::strtod(text, nullptr) == g) break;
+  }
+  std::snprintf(text, sizeof text, "%.*e", digits - 1, g);  // "9.9e-01"
+  std::int64_t mantissa = 0;
+  const char* c = text;
+  for (; *c != 'e'; ++c)
+    if (*c != '.') mantissa = 10 * mantissa + (*c - '0');
+  const int places = digits - 1 - std::atoi(c + 1);  // g = mantissa 10^-places
+  if (g == 0 || places > 18) return 1.0 - g;
+  std::int64_t one = 1;
+  for (int k = 0; k < places; ++k) one *= 10;
+  std::snprintf(text, sizeof text, "%llde-%d", static_cast<long long>(one - mantissa), places);
+  return std::strtod(text, nullptr);
+}
+
+}  // namespace detail
+
+/// Safe-Q bound max(r_max, 0) / (1 - discount) on Q (see the file comment). 1 - discount is
+/// the smaller of the double 1 - discount and the decimal reading of the discount
+/// (detail::one_minus_decimal): never below the bound of the stored double, and exactly
+/// 100 r_max for 0.99, the reference's clamp bit for bit (the double's own bound,
+/// 99.99999999999991 r_max, differs from it as a float for about 2% of maxima). 0 when
+/// r_max <= 0 (any discount); InvalidArgument for discount >= 1 with r_max > 0 (no finite
+/// bound: the caller refuses rather than run unclamped) or for a non-finite r_max.
+inline double safe_q_bound(double max_reward, double discount) {
+  const char* where = "safe_q_bound";
+  require(std::isfinite(max_reward), where, "max reward", max_reward, "finite");
+  require(discount >= 0 && discount <= 1, where, "discount", discount, "in [0, 1]");
+  if (max_reward <= 0) return 0.0;
+  require(discount < 1, where, "discount", discount,
+          "< 1 with a positive max reward (the discounted sum has no finite bound)");
+  return max_reward / std::min(1.0 - discount, detail::one_minus_decimal(discount));
+}
 
 /// Safe Q: y <- min(y, q_max). q_max = +inf disables it.
 struct SafeQTarget {

@@ -6,7 +6,11 @@
 ///
 ///   data:   d4rl.qlearning_dataset transitions (data/dataset.hpp), rewards r * scale + bias,
 ///           actions mapped affinely from the env's [low, high] to [-1, 1] (identity for the
-///           D4RL locomotion tasks) and clipped to +-action_clip; Q_max = 100 max(r) (Safe Q).
+///           D4RL locomotion tasks) and clipped to +-action_clip.
+///   Safe Q: q_max = max(max_i r_i, 0) / (1 - discount) over the (scaled, shifted) rewards, an
+///           upper bound on Q for any reward sign (safe_q_bound, policies.hpp; 100 max(r) on
+///           data with a positive max reward and discount 0.99); set for target rules with a
+///           bound when cfg.safe_q is on (a rule without one, e.g. PlainTarget, ignores it).
 ///   update: indices i_1..i_B = Rng.below(M) each, then CqlNoise::draw (learner.hpp) from the
 ///           same stream, then CqlLearner::update.
 ///   eval:   episode k of evaluation e is reset with episode_seed(seed ^ kEvalTag, e * K + k);
@@ -94,7 +98,7 @@ class CqlTrainer {
         rng_(cfg.seed, 2),
         data_(data) {
     if constexpr (BoundedTargetRule<Target>) {
-      if (cfg_.safe_q) learner_.set_q_max(cfg_.safe_q_factor * data.max_reward());
+      if (cfg_.safe_q) learner_.set_q_max(safe_q_bound(data.max_reward(), cfg_.discount));
     }
     batch_.resize(cfg_.batch, cfg_.obs_dim, cfg_.act_dim);
     noise_.resize(cfg_.batch, cfg_.act_dim, cfg_.cql_n_actions);
