@@ -1,6 +1,7 @@
 // The numpy-compatible RNGs, the token and transition generators of include/synthrl/synthetic/
 // and their loss floors. Generated arrays own their C++ buffer (no copy); `next(out=...)` fills
 // a caller's int32 array in place. Generation runs without the GIL.
+#include <chrono>
 #include <optional>
 #include <variant>
 
@@ -713,12 +714,31 @@ void bind_floors(py::module_& m) {
 
 }  // namespace
 
+void bind_benchmark(py::module_& m) {
+  m.def(
+      "time_markov_chain",
+      [](const MarkovChainConfig& cfg, bool fast, Index iterations) {
+        PyMarkovChain chain(fast, cfg);
+        TokenMat out(cfg.batch, cfg.length);
+        py::gil_scoped_release free;
+        const auto t0 = std::chrono::steady_clock::now();
+        chain.visit([&](auto& g) {
+          for (Index i = 0; i < iterations; ++i) g.generate_iteration(i, out);
+        });
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("config"), py::arg("fast") = false, py::arg("iterations") = 1,
+      "Seconds of a C++ loop of generate_iteration(0..iterations-1) into one buffer (the loop "
+      "of bench_synthetic's BM_MarkovChain), the C++ side of benchmarks/python_tokens.py.");
+}
+
 void bind_random(py::module_& m) { bind_rngs(m); }
 
 void bind_synthetic(py::module_& m) {
   bind_token_generators(m);
   bind_transition_generators(m);
   bind_floors(m);
+  bind_benchmark(m);
 }
 
 }  // namespace synthrl::python
