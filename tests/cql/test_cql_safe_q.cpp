@@ -215,6 +215,7 @@ TEST_CASE("Safe Q on negative rewards with terminals: like no clamp; 100 x max r
   cfg.batch = 64;
   cfg.qf_lr = cfg.policy_lr = cfg.alpha_lr = 1e-3;
   cfg.soft_target_tau = 0.02;  // values travel the 3-5 steps to the goal in 2000 updates
+  cfg.threads = 1;             // small networks: one lane (the same bits as two)
   cfg.seed = 2;
   const ReachData rd = reach_dataset(150, cfg.discount);
   Reach env(0.6, 1.0);
