@@ -131,9 +131,10 @@ void add_token_source(py::class_<W>& cls, const char* name) {
       "generate_iteration",
       [](W& w, Index itr) {
         TokenMat t = w.visit([&](auto& g) { return TokenMat(g.config().batch, g.length()); });
-        py::gil_scoped_release free;
-        w.visit([&](auto& g) { g.generate_iteration(itr, t); });
-        py::gil_scoped_acquire hold;
+        {
+          py::gil_scoped_release free;
+          w.visit([&](auto& g) { g.generate_iteration(itr, t); });
+        }
         return own(std::move(t));
       },
       py::arg("iteration"),

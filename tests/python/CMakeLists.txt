@@ -1,7 +1,8 @@
 # pytest of the Python module (ctest label `pytest`): Debian's python3-pytest on tests/python with
 # the module's folder on PYTHONPATH; the CQL/DT comparisons run the `synthrl` program as well.
 if(TARGET synthrl_python)
-  set(_env "PYTHONPATH=${SYNTHRL_PYTHON_DIR}" "SYNTHRL_TEST_DATA_DIR=${SYNTHRL_TEST_DATA_DIR}")
+  set(_env "PYTHONPATH=${SYNTHRL_PYTHON_DIR}" "SYNTHRL_TEST_DATA_DIR=${SYNTHRL_TEST_DATA_DIR}"
+           PYTHONDONTWRITEBYTECODE=1)
   if(SYNTHRL_BUILD_APPS)
     list(APPEND _env "SYNTHRL_PROGRAM=$<TARGET_FILE:synthrl_app>")
   endif()
