@@ -69,7 +69,7 @@ namespace {
 // r = -1 - 0.5 (1 - |x'| / 1.5) (in [-1.5, -1]: each step costs less far from the goal),
 // terminal when |x'| < 0.1, timeout after 25 steps; starts |x| ~ U[lo, hi] on a random side.
 // From |x| in [0.6, 1] the goal takes 3-5 steps (return about -6); a one-step-greedy policy
-// drifts to a wall and times out (about -25).
+// drifts to a wall and times out (-25 to -35).
 class Reach {
  public:
   Reach(double start_lo, double start_hi) : lo_(start_lo), hi_(start_hi) {}
@@ -244,7 +244,7 @@ TEST_CASE("Safe Q on negative rewards with terminals: like no clamp; 100 x max r
                                               << plain.q_data << ", old clamp " << old.ret
                                               << " / " << old.q_data);
   // Measured (seed 2): new Safe Q -5.90 / -27.93, no clamp -5.82 / -27.92, old clamp
-  // -30.1 / -103.4 (seeds 0-4: new and no clamp within 0.08 of each other, old -23 to -34).
+  // -30.1 / -103.4 (seeds 0-4: new and no clamp within 0.08 of each other, old -27 to -34).
   CHECK(safe.q_max == 0.0);
   CHECK(std::isinf(plain.q_max));
   CHECK(std::abs(safe.ret - plain.ret) < 0.5);
