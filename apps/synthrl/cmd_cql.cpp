@@ -230,14 +230,18 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
     bad(cmd, "--data-fraction", std::to_string(o.data_fraction), "a number in (0, 1]");
   const synthrl::FractionMode mode = synthrl::app::fraction_mode_of(o.fraction_mode);
   const synthrl::Dataset full = synthrl::load_dataset(o.dataset);
-  // The paper's data-ratio study: fine-tune on ceil(x * episodes) of them (random: run seed).
+  // The paper's data-ratio study: fine-tune on ceil(x * episodes) of them (random: run seed), or
+  // on the reference's int(x * n) of the n transitions (one subset for every seed).
+  const bool by_episode = o.data_fraction < 1.0 && mode != synthrl::FractionMode::Reference;
   std::optional<synthrl::Dataset> part;
-  if (o.data_fraction < 1.0) part = full.fraction(o.data_fraction, mode, o.seed);
+  if (by_episode) part = full.fraction(o.data_fraction, mode, o.seed);
   const synthrl::Dataset& ds = part ? *part : full;
   if (ds.obs_dim() != cfg.obs_dim || ds.act_dim() != cfg.act_dim)
     bad(cmd, "--dataset", "obs/act dims " + std::to_string(ds.obs_dim()) + "/" + std::to_string(ds.act_dim()),
         std::to_string(cfg.obs_dim) + "/" + std::to_string(cfg.act_dim) + " (env '" + o.env + "')");
-  const auto data = synthrl::make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+  auto data = synthrl::make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+  const bool by_transition = o.data_fraction < 1.0 && mode == synthrl::FractionMode::Reference;
+  if (by_transition) data = data.rows(synthrl::reference_subset(data.size(), o.data_fraction));
   synthrl::RunDir run(o.out, o.resume);
   synthrl::CqlRunOptions ro;
   ro.env_name = o.env;
@@ -247,7 +251,7 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   ro.init_keep_optimizer = o.keep_optimizer;
   ro.data_fraction = o.data_fraction;
   ro.fraction_mode = mode;
-  ro.episodes = static_cast<std::int64_t>(ds.episodes().size());
+  ro.episodes = by_transition ? 0 : static_cast<std::int64_t>(ds.episodes().size());  // 0: not recorded
   auto bar = std::make_shared<synthrl::ProgressBar>("train cql", o.updates, !ctx.quiet);
   ro.on_eval = [bar](std::int64_t u, double score) { bar->update(u, "score " + std::to_string(score)); };
   synthrl::JsonObject summary;

@@ -3,9 +3,9 @@ synthrl_add_test(test_cql_alloc SOURCES test_cql_alloc.cpp LABELS cql)
 synthrl_add_test(test_cql_safe_q SOURCES test_cql_safe_q.cpp LABELS cql)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_cql_train SOURCES test_cql_train.cpp LIBS synthrl::hdf5 LABELS cql)
-  # The learning check is hidden from the default run (tag [.slow]); ctest runs it as "slow".
+  # The learning check is hidden from the unit run (tag [.learning]); ctest runs it as "learning".
   add_test(NAME cql.learning COMMAND test_cql_train "[learning]")
-  set_tests_properties(cql.learning PROPERTIES LABELS "cql;slow")
+  set_tests_properties(cql.learning PROPERTIES LABELS "learning;cql")
 endif()
 if(SYNTHRL_BUILD_APPS AND TARGET synthrl::hdf5)
   add_test(NAME cql.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_cql.sh $<TARGET_FILE:synthrl_app>)

@@ -44,6 +44,20 @@ cut -d, -f1,3- "$T/run/progress.csv" > "$T/a.csv"
 cut -d, -f1,3- "$T/run2/progress.csv" > "$T/b.csv"
 cmp -s "$T/a.csv" "$T/b.csv" || fail "resumed progress differs: $(diff "$T/a.csv" "$T/b.csv")"
 
+# --fraction-mode reference: int(x * n) of the n transitions, one subset whatever the seed.
+json_int() { grep -o "\"$1\": *[0-9]*" "$2" | head -1 | cut -d: -f2 | tr -d " "; }
+M=$(json_int transitions "$T/run/config.json")
+for s in 1 2; do
+  expect_status 0 "$BIN" --quiet train cql --dataset "$T/pend.h5" --env pendulum --updates 2 \
+    --eval-every 2 --eval-episodes 1 "${SMALL[@]}" --data-fraction 0.25 --fraction-mode reference \
+    --seed "$s" --out "$T/ref$s"
+  grep -Eq '"fraction_mode": *"reference"' "$T/ref$s/config.json" || fail "mode: $(cat "$T/ref$s/config.json")"
+  [ "$(json_int transitions "$T/ref$s/config.json")" = $((M / 4)) ] ||
+    fail "reference transitions $(json_int transitions "$T/ref$s/config.json"), expected $((M / 4)) of $M"
+done
+expect_status 2 "$BIN" --quiet train cql --dataset "$T/pend.h5" --env pendulum --updates 2 \
+  --data-fraction 0.25 --fraction-mode nearest --out "$T/x0"
+
 # Bad input: exit 2 for usage and mismatched dims, 1 for a checkpoint of another architecture.
 expect_status 2 "$BIN" train cql --dataset "$T/pend.h5" --env pendulum --out "$T/x" --threads 0
 expect_status 2 "$BIN" train cql --dataset "$T/pend.h5" --env pendulum

@@ -10,6 +10,7 @@
 #include "pendulum_data.hpp"
 #include "synthrl/algo/cql/run.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
+#include "synthrl/data/collect.hpp"
 #include "synthrl/env/registry.hpp"
 
 using namespace synthrl;
@@ -251,24 +252,45 @@ TEST_CASE("CqlCritic: forward-dynamics gradient matches central differences", "[
   CHECK(worst < 1e-6);
 }
 
-TEST_CASE("CqlTrainer: learns Pendulum from a noisy-expert dataset", "[cql][learning][.slow]") {
-  // 50 episodes (9,950 transitions) of the scripted expert with sigma = 1 (mean return -190);
-  // the uniform-random policy returns about -1228 and the untrained actor about -1300 to -1480.
-  // Measured (seed 0, 64-unit networks): -946 after 2,000 updates.
-  const Dataset ds = cqltest::pendulum_dataset(50, 1000, 1.0);
+TEST_CASE("CqlTrainer: beats the behaviour policy and untrained networks on Pendulum",
+          "[cql][learning][.learning]") {
+  // Data: `collect --env pendulum --kind medium --transitions 10000 --seed 0` (the scripted expert
+  // mixed with uniform actions; 50 episodes), behaviour mean return -809.9.
+  // Untrained networks (0 updates, the same 10-episode evaluation), seeds 0-11: -1325, -1202,
+  // -1112, -1261, -1227, -1138, -1124, -1220, -1377, -1170, -1305, -1138 (mean -1217, best -1112).
+  // Trained, 64-unit networks, one lane, score = mean of the evaluations after 3000 and 4000
+  // updates; seeds 0-9: -308, -221, -205, -216, -261, -196, -249, -187, -170, -178.
+  // Pass mark: behaviour + 300 = -510, which is 600 above the best untrained seed and 200 below
+  // the worst trained one. About 7 s per seed in a Release build.
+  CollectConfig cc;
+  cc.kind = DatasetKind::Medium;
+  cc.transitions = 10000;
+  cc.seed = 0;
+  const Dataset ds = collect_dataset([] { return make_env("pendulum"); }, "pendulum", cc);
+  double behaviour = 0;
+  for (const double r : ds.episode_returns()) behaviour += r;
+  behaviour /= static_cast<double>(ds.episode_returns().size());
+  REQUIRE(behaviour == Approx(-809.9).margin(0.1));
+  const double pass = behaviour + 300.0;
   AnyEnv env = make_env("pendulum");
-  CqlConfig cfg;
-  cfg.obs_dim = 3;
-  cfg.act_dim = 1;
-  cfg.critic_hidden = cfg.actor_hidden = {64, 64};
-  cfg.seed = 0;
-  const auto data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
-  CqlTrainer<float> tr(cfg, data);
-  double best = -1e9;
-  for (int u = 1; u <= 2000; ++u) {
-    tr.step();
-    if (u % 500 == 0) best = std::max(best, tr.evaluate(env, 5, u / 500));
+  for (const std::uint64_t seed : {0, 1}) {
+    CqlConfig cfg;
+    cfg.obs_dim = 3;
+    cfg.act_dim = 1;
+    cfg.critic_hidden = cfg.actor_hidden = {64, 64};
+    cfg.seed = seed;
+    cfg.threads = 1;
+    const auto data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+    CqlTrainer<float> tr(cfg, data);
+    const double untrained = tr.evaluate(env, 10, 0);
+    double score = 0;
+    for (int u = 1; u <= 4000; ++u) {
+      tr.step();
+      if (u == 3000 || u == 4000) score += 0.5 * tr.evaluate(env, 10, u / 1000);
+    }
+    INFO("seed " << seed << ": untrained " << untrained << ", trained " << score
+                 << ", behaviour " << behaviour);
+    CHECK(untrained < pass);  // the pass mark is out of reach without learning
+    CHECK(score > pass);
   }
-  INFO("best return " << best);
-  CHECK(best > -1100.0);
 }

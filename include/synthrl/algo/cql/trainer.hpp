@@ -42,6 +42,27 @@ struct CqlData {
   Index size() const { return obs.rows(); }
   Index obs_dim() const { return obs.cols(); }
   Index act_dim() const { return act.cols(); }
+  /// The transitions `ids` (each in [0, size())), in that order, as a new set.
+  CqlData rows(const std::vector<Index>& ids) const {
+    CqlData out;
+    const auto m = static_cast<Index>(ids.size());
+    out.obs.resize(m, obs_dim());
+    out.next_obs.resize(m, obs_dim());
+    out.act.resize(m, act_dim());
+    out.rew.resize(m);
+    out.done.resize(m);
+    for (Index k = 0; k < m; ++k) {
+      const Index i = ids[static_cast<std::size_t>(k)];
+      if (i < 0 || i >= size())
+        fail<OutOfRange>("CqlData::rows", "transition id", i, "< " + std::to_string(size()));
+      out.obs.row(k) = obs.row(i);
+      out.next_obs.row(k) = next_obs.row(i);
+      out.act.row(k) = act.row(i);
+      out.rew(k) = rew(i);
+      out.done(k) = done(i);
+    }
+    return out;
+  }
   double max_reward() const { return static_cast<double>(rew.maxCoeff()); }
 };
 
