@@ -11,3 +11,18 @@ if(SYNTHRL_BUILD_APPS AND TARGET synthrl::hdf5)
   add_test(NAME cql.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_cql.sh $<TARGET_FILE:synthrl_app>)
   set_tests_properties(cql.cli PROPERTIES LABELS "unit;cql;app")
 endif()
+
+# Safe to embed: a CqlTrainer built from a temporary CqlData (which it would borrow) is a compile
+# error naming the deleted constructor; the same code with the data in a variable compiles.
+get_target_property(_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+set(_embed_cmd ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_SOURCE_DIR}/include)
+foreach(d ${_eigen_dirs})
+  list(APPEND _embed_cmd -isystem ${d})
+endforeach()
+add_test(NAME cql.embed_temporary_rejected
+         COMMAND ${_embed_cmd} -DSYNTHRL_PASS_TEMPORARY ${CMAKE_CURRENT_SOURCE_DIR}/embed_temporary_data.cpp)
+set_tests_properties(cql.embed_temporary_rejected PROPERTIES
+                     PASS_REGULAR_EXPRESSION "use of deleted function" LABELS "unit;cql")
+add_test(NAME cql.embed_variable_accepted
+         COMMAND ${_embed_cmd} ${CMAKE_CURRENT_SOURCE_DIR}/embed_temporary_data.cpp)
+set_tests_properties(cql.embed_variable_accepted PROPERTIES LABELS "unit;cql")

@@ -111,6 +111,8 @@ class CqlTrainer {
  public:
   static constexpr std::uint64_t kEvalTag = 0x6576616c;  // "eval"
 
+  /// A temporary would be gone before the first step: keep the data in a variable.
+  CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data) = delete;
   /// Borrows `data` (it must outlive the trainer). Validates dims and sizes buffers.
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data)
       : cfg_(checked(cfg, data)),
