@@ -10,6 +10,11 @@
 ///                                            [0, action_count())
 /// Every source continues where the last call stopped and can `seek()` to a position, so a
 /// training loop can pull batches straight from the generator ("online" mode) and resume.
+///
+/// Feeding a pre-training loop: NextTokenTrainer (algo/pretrain/next_token.hpp) takes a
+/// TokenBatchSource; `StreamBatches<Source>(source, batch, length)` makes one of any TokenSource
+/// or TargetTokenSource (and `TokenRows` of a token file). ForwardDynamicsPretrainer
+/// (algo/pretrain/forward_dynamics.hpp) takes the ids a TransitionSource filled, with IndexTables.
 
 #include <concepts>
 #include <cstdint>
