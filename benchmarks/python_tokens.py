@@ -52,7 +52,8 @@ def bench_binary(path, fast):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fast", action="store_true", help="FastSampling instead of the reference bits")
+    ap.add_argument("--fast", action="store_true",
+                    help="FastSampling instead of the reference bits")
     ap.add_argument("--iterations", type=int, default=20, help="batches of 256 x 1024 per timing")
     ap.add_argument("--repetitions", type=int, default=5)
     ap.add_argument("--bench", help="path of bench_synthetic (optional)")

@@ -54,15 +54,16 @@ py::array_t<T> own(std::vector<T> v) {
 template <class T>
 py::array_t<T> own(Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m) {
   const std::vector<py::ssize_t> shape{m.rows(), m.cols()};
-  return owning_array(std::move(m), [](auto& x) { return x.data(); }, shape);
+  return owning_array(
+      std::move(m), [](auto& x) { return x.data(); }, shape);
 }
 
 /// An Eigen column or row vector as a 1-D array that owns it.
 template <class T, int R, int C, int O>
-  requires(R == 1 || C == 1)
-py::array_t<T> own(Eigen::Matrix<T, R, C, O> v) {
+requires(R == 1 || C == 1) py::array_t<T> own(Eigen::Matrix<T, R, C, O> v) {
   const std::vector<py::ssize_t> shape{v.size()};
-  return owning_array(std::move(v), [](auto& x) { return x.data(); }, shape);
+  return owning_array(
+      std::move(v), [](auto& x) { return x.data(); }, shape);
 }
 
 /// A read-only view of `data` whose lifetime is that of `owner` (numpy keeps `owner` as base).
@@ -111,7 +112,8 @@ void add_config_methods(py::class_<C>& cls) {
             return o.cast<C>();
           }),
           "Defaults of the C++ struct, overridden by keyword arguments (the field names).");
-  cls.def("copy", [](const C& c) { return C(c); }, "A copy of this configuration.");
+  cls.def(
+      "copy", [](const C& c) { return C(c); }, "A copy of this configuration.");
   cls.def("__repr__", [](py::object self) {
     const py::object property = py::module_::import("builtins").attr("property");
     std::string out = std::string(py::str(py::type::of(self).attr("__name__"))) + "(";

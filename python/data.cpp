@@ -32,14 +32,17 @@ py::object extra_value(const NdArray& a, py::handle owner) {
   return out;
 }
 
-Dataset dataset_from_arrays(const Floats& obs, const Floats& act, const Floats& rew,
-                            const py::array_t<std::uint8_t, py::array::forcecast>& term,
-                            const std::optional<py::array_t<std::uint8_t, py::array::forcecast>>& tout,
-                            const std::optional<Floats>& next_obs, Index max_episode_steps) {
+Dataset dataset_from_arrays(
+    const Floats& obs, const Floats& act, const Floats& rew,
+    const py::array_t<std::uint8_t, py::array::forcecast>& term,
+    const std::optional<py::array_t<std::uint8_t, py::array::forcecast>>& tout,
+    const std::optional<Floats>& next_obs, Index max_episode_steps) {
   DatasetArrays a;
   a.observations = matrix_of(obs, "Dataset", "observations");
-  if (act.ndim() == 1) a.actions = ConstMatMap<float>(act.data(), act.shape(0), 1);
-  else a.actions = matrix_of(act, "Dataset", "actions");
+  if (act.ndim() == 1)
+    a.actions = ConstMatMap<float>(act.data(), act.shape(0), 1);
+  else
+    a.actions = matrix_of(act, "Dataset", "actions");
   a.rewards = Eigen::Map<const Vec<float>>(rew.data(), rew.size());
   a.terminals.assign(term.data(), term.data() + term.size());
   if (tout) a.timeouts.assign(tout->data(), tout->data() + tout->size());
@@ -58,7 +61,8 @@ void bind_dataset(py::module_& m) {
       .def("__repr__", [](const Episode& e) {
         return "Episode(start=" + std::to_string(e.start) + ", length=" + std::to_string(e.length) +
                ", terminal=" + (e.terminal ? "True" : "False") +
-               ", timeout=" + (e.timeout ? "True" : "False") + ", ret=" + std::to_string(e.ret) + ")";
+               ", timeout=" + (e.timeout ? "True" : "False") + ", ret=" + std::to_string(e.ret) +
+               ")";
       });
 
   auto matrix_view = [](auto select) {
@@ -67,9 +71,10 @@ void bind_dataset(py::module_& m) {
       return view(mat.data(), {mat.rows(), mat.cols()}, self);
     };
   };
-  py::class_<Dataset>(m, "Dataset",
-                      "An offline RL dataset in the D4RL flat layout (float32, contiguous) with its "
-                      "episodes (data/dataset.hpp). Array properties are read-only views.")
+  py::class_<Dataset>(
+      m, "Dataset",
+      "An offline RL dataset in the D4RL flat layout (float32, contiguous) with its "
+      "episodes (data/dataset.hpp). Array properties are read-only views.")
       .def(py::init(&dataset_from_arrays), py::arg("observations"), py::arg("actions"),
            py::arg("rewards"), py::arg("terminals"), py::arg("timeouts") = py::none(),
            py::arg("next_observations") = py::none(), py::arg("max_episode_steps") = 0,
@@ -78,10 +83,13 @@ void bind_dataset(py::module_& m) {
       .def("__len__", &Dataset::size, "Number of steps N.")
       .def_property_readonly("obs_dim", &Dataset::obs_dim, "Observation dimension.")
       .def_property_readonly("act_dim", &Dataset::act_dim, "Action dimension.")
-      .def_property_readonly("observations", matrix_view([](const Dataset& d) -> const Mat<float>& { return d.observations(); }),
+      .def_property_readonly("observations", matrix_view([](const Dataset& d) -> const Mat<float>& {
+                               return d.observations();
+                             }),
                              "(N, obs_dim) float32 view.")
-      .def_property_readonly("actions", matrix_view([](const Dataset& d) -> const Mat<float>& { return d.actions(); }),
-                             "(N, act_dim) float32 view.")
+      .def_property_readonly(
+          "actions", matrix_view([](const Dataset& d) -> const Mat<float>& { return d.actions(); }),
+          "(N, act_dim) float32 view.")
       .def_property_readonly(
           "next_observations",
           [](py::object self) -> py::object {
@@ -122,19 +130,24 @@ void bind_dataset(py::module_& m) {
             return out;
           },
           "Every other file member (infos/*, metadata/*): read-only views, or str.")
-      .def_property_readonly("episodes", &Dataset::episodes, "Every episode in file order (a list of Episode).")
-      .def("episode_returns", [](const Dataset& d) { return own(d.episode_returns()); },
-           "Undiscounted return of every episode, float64.")
-      .def("episode_lengths",
-           [](const Dataset& d) {
-             const auto v = d.episode_lengths();
-             return own(std::vector<std::int64_t>(v.begin(), v.end()));
-           },
-           "Length of every episode, int64.")
+      .def_property_readonly("episodes", &Dataset::episodes,
+                             "Every episode in file order (a list of Episode).")
+      .def(
+          "episode_returns", [](const Dataset& d) { return own(d.episode_returns()); },
+          "Undiscounted return of every episode, float64.")
+      .def(
+          "episode_lengths",
+          [](const Dataset& d) {
+            const auto v = d.episode_lengths();
+            return own(std::vector<std::int64_t>(v.begin(), v.end()));
+          },
+          "Length of every episode, int64.")
       .def_property_readonly("complete_steps", &Dataset::complete_steps,
                              "Steps inside complete episodes (drops an unterminated tail).")
-      .def("returns_to_go", [](const Dataset& d, double gamma) { return own(d.returns_to_go(gamma)); },
-           py::arg("gamma") = 1.0, "Per-step return-to-go inside each episode, (N,) float32.")
+      .def(
+          "returns_to_go",
+          [](const Dataset& d, double gamma) { return own(d.returns_to_go(gamma)); },
+          py::arg("gamma") = 1.0, "Per-step return-to-go inside each episode, (N,) float32.")
       .def(
           "obs_stats",
           [](const Dataset& d, float eps, bool complete_only) {
@@ -151,7 +164,8 @@ void bind_dataset(py::module_& m) {
             return own(std::vector<std::int64_t>(rows.begin(), rows.end()));
           },
           py::arg("terminate_on_end") = false,
-          "Row i of every d4rl.qlearning_dataset transition (observation i, next observation i + 1).")
+          "Row i of every d4rl.qlearning_dataset transition (observation i, next observation i + "
+          "1).")
       .def(
           "qlearning_dataset",
           [](const Dataset& d, bool terminate_on_end) {
@@ -191,7 +205,8 @@ void bind_dataset(py::module_& m) {
           py::arg("ids"), "A new Dataset holding the given episodes (ascending ids).")
       .def_property_readonly("problems", &Dataset::problems, "Non-fatal findings (list of str).")
       .def("__repr__", [](const Dataset& d) {
-        return "Dataset(size=" + std::to_string(d.size()) + ", obs_dim=" + std::to_string(d.obs_dim()) +
+        return "Dataset(size=" + std::to_string(d.size()) +
+               ", obs_dim=" + std::to_string(d.obs_dim()) +
                ", act_dim=" + std::to_string(d.act_dim()) +
                ", episodes=" + std::to_string(d.episodes().size()) + ")";
       });
@@ -203,7 +218,8 @@ void bind_dataset(py::module_& m) {
         return own(std::vector<std::int64_t>(v.begin(), v.end()));
       },
       py::arg("n"), py::arg("x"),
-      "np.random.seed(0); sorted(np.random.choice(n, int(n x), replace=False)) (the paper's rule).");
+      "np.random.seed(0); sorted(np.random.choice(n, int(n x), replace=False)) (the paper's "
+      "rule).");
 
 #ifdef SYNTHRL_HAVE_HDF5
   m.def(
@@ -251,7 +267,8 @@ void bind_dataset(py::module_& m) {
       },
       py::arg("path"), "Reads a D4RL file or a Minari dataset, whichever `path` is.");
   m.def(
-      "detect_format", [](const std::string& path) { return std::string(format_name(detect_format(path))); },
+      "detect_format",
+      [](const std::string& path) { return std::string(format_name(detect_format(path))); },
       py::arg("path"), "'d4rl' or 'minari'.");
 #endif
 
@@ -285,9 +302,9 @@ void bind_dataset(py::module_& m) {
         r["target_reached"] = rep.target_reached;
         return py::make_tuple(std::move(*d), r);
       },
-      py::arg("env"), py::arg("kind") = "medium", py::arg("transitions") = 1000000, py::arg("seed") = 0,
-      py::arg("action_noise") = 0.05, py::arg("max_seconds") = 600.0, py::arg("max_iterations") = 2000,
-      py::arg("legacy_mass") = false,
+      py::arg("env"), py::arg("kind") = "medium", py::arg("transitions") = 1000000,
+      py::arg("seed") = 0, py::arg("action_noise") = 0.05, py::arg("max_seconds") = 600.0,
+      py::arg("max_iterations") = 2000, py::arg("legacy_mass") = false,
       "A D4RL-like dataset collected with synthrl's behaviour policies (data/collect.hpp): "
       "(Dataset, report dict). kind: random, medium, expert, medium-replay, medium-expert.");
 }
@@ -301,14 +318,15 @@ void bind_scores(py::module_& m) {
       },
       py::arg("name"), "(min, max) reference returns of an environment or D4RL dataset name.");
   m.def(
-      "normalized_score", [](double ret, const std::string& name) { return normalized_score(ret, name); },
+      "normalized_score",
+      [](double ret, const std::string& name) { return normalized_score(ret, name); },
       py::arg("ret"), py::arg("name"), "100 (ret - min) / (max - min) for the named task.");
   m.def(
-      "final_score", [](const std::vector<double>& v) { return final_score(v); }, py::arg("evaluations"),
-      "Mean of the last four evaluations.");
+      "final_score", [](const std::vector<double>& v) { return final_score(v); },
+      py::arg("evaluations"), "Mean of the last four evaluations.");
   m.def(
-      "best_score", [](const std::vector<double>& v) { return best_score(v); }, py::arg("evaluations"),
-      "Best evaluation.");
+      "best_score", [](const std::vector<double>& v) { return best_score(v); },
+      py::arg("evaluations"), "Best evaluation.");
 }
 
 }  // namespace

@@ -42,16 +42,20 @@ void bind_env(py::module_& m) {
       .def_property_readonly("obs_dim", &AnyEnv::obs_dim, "Observation dimension.")
       .def_property_readonly("act_dim", &AnyEnv::act_dim, "Action dimension.")
       .def_property_readonly("max_steps", &AnyEnv::max_steps, "Time limit (truncation).")
-      .def_property_readonly("action_low", [](const AnyEnv& e) { return own(e.action_low()); },
-                             "Lower action bounds, float64.")
-      .def_property_readonly("action_high", [](const AnyEnv& e) { return own(e.action_high()); },
-                             "Upper action bounds, float64.")
-      .def_property_readonly("name", [](const AnyEnv& e) { return e.info().name; }, "Registry name.")
-      .def_property_readonly("info", [](const AnyEnv& e) { return info_dict(e.info()); },
-                             "name, gym_id, dims, horizon, reference scores.")
+      .def_property_readonly(
+          "action_low", [](const AnyEnv& e) { return own(e.action_low()); },
+          "Lower action bounds, float64.")
+      .def_property_readonly(
+          "action_high", [](const AnyEnv& e) { return own(e.action_high()); },
+          "Upper action bounds, float64.")
+      .def_property_readonly(
+          "name", [](const AnyEnv& e) { return e.info().name; }, "Registry name.")
+      .def_property_readonly(
+          "info", [](const AnyEnv& e) { return info_dict(e.info()); },
+          "name, gym_id, dims, horizon, reference scores.")
       .def(
-          "reset", [](AnyEnv& e, std::uint64_t seed) { return own(e.reset(seed)); }, py::arg("seed") = 0,
-          "Starts an episode; returns the first observation, float64.")
+          "reset", [](AnyEnv& e, std::uint64_t seed) { return own(e.reset(seed)); },
+          py::arg("seed") = 0, "Starts an episode; returns the first observation, float64.")
       .def(
           "step",
           [](AnyEnv& e, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) {
@@ -61,12 +65,20 @@ void bind_env(py::module_& m) {
           },
           py::arg("action"),
           "One step with the (clipped) action: (obs, reward, terminated, truncated).")
-      .def("qpos", [](const AnyEnv& e) { return own(e.qpos()); }, "Simulator positions (MuJoCo tasks).")
-      .def("qvel", [](const AnyEnv& e) { return own(e.qvel()); }, "Simulator velocities (MuJoCo tasks).")
+      .def(
+          "qpos", [](const AnyEnv& e) { return own(e.qpos()); },
+          "Simulator positions (MuJoCo tasks).")
+      .def(
+          "qvel", [](const AnyEnv& e) { return own(e.qvel()); },
+          "Simulator velocities (MuJoCo tasks).")
       .def("__repr__", [](const AnyEnv& e) { return "Env('" + e.info().name + "')"; });
 
-  m.def("make_env", [](const std::string& name, bool legacy_mass) { return make_env(name, EnvOptions{legacy_mass}); },
-        py::arg("name"), py::arg("legacy_mass") = false, "Env(name).");
+  m.def(
+      "make_env",
+      [](const std::string& name, bool legacy_mass) {
+        return make_env(name, EnvOptions{legacy_mass});
+      },
+      py::arg("name"), py::arg("legacy_mass") = false, "Env(name).");
   m.def(
       "list_envs",
       [] {
@@ -75,10 +87,13 @@ void bind_env(py::module_& m) {
         return out;
       },
       "Every registered environment, as `synthrl env list` prints them.");
-  m.def("env_info", [](const std::string& name) { return info_dict(env_info(name)); }, py::arg("name"),
-        "Facts about one environment (any accepted spelling).");
-  m.def("resolve_env_name", &resolve_env_name, py::arg("name"), "Registry name of an env, gym id or dataset name.");
-  m.def("episode_seed", &episode_seed, py::arg("seed"), py::arg("k"), "Reset seed of episode k of a run.");
+  m.def(
+      "env_info", [](const std::string& name) { return info_dict(env_info(name)); },
+      py::arg("name"), "Facts about one environment (any accepted spelling).");
+  m.def("resolve_env_name", &resolve_env_name, py::arg("name"),
+        "Registry name of an env, gym id or dataset name.");
+  m.def("episode_seed", &episode_seed, py::arg("seed"), py::arg("k"),
+        "Reset seed of episode k of a run.");
 
   m.def(
       "rollout",
@@ -87,8 +102,10 @@ void bind_env(py::module_& m) {
         bool python_policy = false;
         if (py::isinstance<py::str>(policy)) {
           const std::string spec = policy.cast<std::string>();
-          if (spec == "random") p = UniformPolicy(env.action_low(), env.action_high(), seed);
-          else if (spec == "scripted") p = make_scripted_policy(env.info().name, noise, seed);
+          if (spec == "random")
+            p = UniformPolicy(env.action_low(), env.action_high(), seed);
+          else if (spec == "scripted")
+            p = make_scripted_policy(env.info().name, noise, seed);
           else
             throw InvalidArgument("rollout: policy (got '" + spec +
                                   "', expected 'random', 'scripted' or a callable obs -> action)");
@@ -97,7 +114,8 @@ void bind_env(py::module_& m) {
           p = [policy](const Vec<double>& obs) {
             py::gil_scoped_acquire hold;
             const py::object a = policy(own(Vec<double>(obs)));
-            return action_of(a.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>());
+            return action_of(
+                a.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>());
           };
         }
         std::vector<EpisodeStats> stats;

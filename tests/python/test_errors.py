@@ -59,8 +59,8 @@ def test_io_errors_are_os_errors_and_messages_match_the_program(tmp_path):
         synthrl.load_dataset(str(bad))
     assert str(e.value) == f"h5::File::open: not an HDF5 file '{bad}'"
     if PROGRAM:
-        r = subprocess.run([PROGRAM, "--quiet", "dataset", "convert", str(bad), str(tmp_path / "o.h5")],
-                           capture_output=True, text=True)
+        r = subprocess.run([PROGRAM, "--quiet", "dataset", "convert", str(bad),
+                            str(tmp_path / "o.h5")], capture_output=True, text=True)
         assert r.returncode == 1
         assert r.stderr.strip() == "synthrl: error: " + str(e.value)
 

@@ -220,13 +220,16 @@ def test_rngs_equal_the_random_goldens():
         assert rs.rand(40).tolist() == [float(x) for x in g[f"rs_rand_{seed}"]]
         for high in [3, 100, 2**32 + 1, 2**62]:
             rs = synthrl.RandomState(seed)
-            assert rs.randint(high, size=25).tolist() == [int(x) for x in g[f"rs_randint_{seed}_{high}"]]
+            want = [int(x) for x in g[f"rs_randint_{seed}_{high}"]]
+            assert rs.randint(high, size=25).tolist() == want
         rs = synthrl.RandomState(seed)
         perm = np.concatenate([rs.permutation(10), rs.permutation(300)])
         assert perm.tolist() == [int(x) for x in g[f"rs_perm_{seed}"]]
         rs = synthrl.RandomState(seed)
-        assert [rs.standard_normal() for _ in range(41)] == [float(x) for x in g[f"rs_normal_{seed}"]]
-        assert synthrl.Generator(seed).random(30).tolist() == [float(x) for x in g[f"gen_random_{seed}"]]
+        want = [float(x) for x in g[f"rs_normal_{seed}"]]
+        assert [rs.standard_normal() for _ in range(41)] == want
+        want = [float(x) for x in g[f"gen_random_{seed}"]]
+        assert synthrl.Generator(seed).random(30).tolist() == want
         for lo, hi in [(0, 100), (-7, 993), (0, 2**32 + 1), (-2**63, 2**63 - 1)]:
             got = synthrl.Generator(seed).integers(lo, hi, size=25).tolist()
             assert got == [int(x) for x in g[f"gen_integers_{seed}_{lo}_{hi}"]]
