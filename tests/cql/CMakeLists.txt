@@ -26,3 +26,12 @@ set_tests_properties(cql.embed_temporary_rejected PROPERTIES
 add_test(NAME cql.embed_variable_accepted
          COMMAND ${_embed_cmd} ${CMAKE_CURRENT_SOURCE_DIR}/embed_temporary_data.cpp)
 set_tests_properties(cql.embed_variable_accepted PROPERTIES LABELS "unit;cql")
+
+# The oracle regenerates its golden files (Debian's python3 with numpy + torch); --check compares
+# every value within 1e-10 relative + 1e-12 (tools/cql_oracle.py), never as text.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME cql.oracle_reproducible
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/cql_oracle.py --check
+                   ${SYNTHRL_TEST_DATA_DIR}/cql)
+  set_tests_properties(cql.oracle_reproducible PROPERTIES LABELS "python;cql")
+endif()

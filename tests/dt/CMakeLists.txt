@@ -11,11 +11,14 @@ if(TARGET synthrl::hdf5)
   synthrl_add_test(test_dt_run SOURCES test_dt_run.cpp LIBS synthrl::hdf5 LABELS dt)
 endif()
 
-# The oracle regenerates its golden files bit for bit (needs Debian's python3 with numpy + torch).
+# The oracle regenerates its golden files (needs Debian's python3 with numpy + torch), compared
+# number by number within 1e-10 of each line's scale (tools/compare-golden): torch's float64
+# results depend on the BLAS it calls, and after the oracle's training steps the reference BLAS
+# and OpenBLAS differ by up to 2.2e-11 relative (measured).
 if(EXISTS /usr/bin/python3)
   add_test(NAME dt.oracle_reproducible
            COMMAND ${CMAKE_COMMAND} -E env bash -c
-                   "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dt_oracle.py --out ${CMAKE_CURRENT_BINARY_DIR}/oracle && diff -r ${CMAKE_CURRENT_BINARY_DIR}/oracle ${SYNTHRL_TEST_DATA_DIR}/dt")
+                   "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dt_oracle.py --out ${CMAKE_CURRENT_BINARY_DIR}/oracle && ${PROJECT_SOURCE_DIR}/tools/compare-golden --rtol 1e-10 ${CMAKE_CURRENT_BINARY_DIR}/oracle ${SYNTHRL_TEST_DATA_DIR}/dt")
   set_tests_properties(dt.oracle_reproducible PROPERTIES LABELS "python;dt")
 endif()
 

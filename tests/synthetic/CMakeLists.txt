@@ -18,6 +18,6 @@ endif()
 # (tests/pretrain).
 if(EXISTS /usr/bin/python3)
   add_test(NAME synthetic.oracle_reproducible
-           COMMAND bash -c "d=$(mktemp -d) && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/tools/gen_synthetic_golden.py' \"$d\" 2>/dev/null && diff -r -x floors.txt \"$d\" '${SYNTHRL_TEST_DATA_DIR}/synthetic'; s=$?; rm -rf \"$d\"; exit $s")
+           COMMAND bash -c "d=$(mktemp -d) && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/tools/gen_synthetic_golden.py' \"$d\" 2>/dev/null && '${PROJECT_SOURCE_DIR}/tools/compare-golden' --exclude floors.txt \"$d\" '${SYNTHRL_TEST_DATA_DIR}/synthetic'; s=$?; rm -rf \"$d\"; exit $s")
   set_tests_properties(synthetic.oracle_reproducible PROPERTIES LABELS "python;slow;synthetic")
 endif()
