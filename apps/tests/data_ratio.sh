@@ -33,9 +33,11 @@ for v in CQL CQL+MDP; do
     test -s "$d/$v/frac0.25/seed$s/summary.json" || fail "missing $v/frac0.25/seed$s"
     full=$d/$v/seed$s/config.json part=$d/$v/frac0.25/seed$s/config.json
     [ "$(num "$full" data_fraction)" = 1 ] && [ "$(num "$part" data_fraction)" = 0.25 ] || fail "$v seed$s fractions"
-    [ "$(num "$full" episodes)" = 10 ] && [ "$(num "$part" episodes)" = 3 ] || fail "$v seed$s episodes"  # ceil(0.25 * 10)
+    # the example uses the paper's rule: int(0.25 n) of the n transitions, the same for every seed
+    [ "$(num "$full" episodes)" = 10 ] || fail "$v seed$s episodes"
+    grep -Eq '"fraction_mode": *"reference"' "$part" || fail "$v seed$s fraction_mode"
     tf=$(num "$full" transitions) tp=$(num "$part" transitions)
-    [ "$tp" -gt 0 ] && [ "$tp" -lt "$tf" ] && [ $((tp * 3)) -lt "$tf" ] || fail "$v seed$s transitions $tp vs $tf"
+    [ "$tp" = $((tf / 4)) ] || fail "$v seed$s transitions $tp, expected int(0.25 * $tf)"
     [ "$(num "$d/$v/frac0.25/seed$s/summary.json" transitions)" = "$tp" ] || fail "summary.json transitions"
   done
 done
@@ -69,7 +71,8 @@ grep -q "^pendulum-medium,CQL,0.25,$want," <<<"$csv" || fail "CQL 0.25 mean != $
 # the main table never pools fractions
 "$bin" report "$runs" | grep -q '| Average Last Four | CQL | CQL frac0.25 | CQL+MDP | CQL+MDP frac0.25 |' || fail "main table labels"
 
-# DT records its fraction too; random episodes come from the seed (deterministic)
+# DT records its fraction too; random episodes come from the seed (deterministic); the reference
+# rule keeps int(0.5 E) trajectories whatever the seed
 dt() { "$bin" --quiet train dt --dataset pendulum_medium.h5 --env pendulum --updates 4 --eval-every 2 \
          --eval-episodes 1 --embed 16 --layers 1 --batch 4 --context 5 "$@" >/dev/null; }
 dt --data-fraction 0.5 --fraction-mode random --seed 3 --out dt_a
@@ -78,6 +81,10 @@ dt --data-fraction 0.5 --fraction-mode random --seed 3 --out dt_b
 cut -d, -f1,3- dt_a/progress.csv > a.csv; cut -d, -f1,3- dt_b/progress.csv > b.csv
 cmp -s a.csv b.csv || fail "same seed, different random-fraction runs"
 grep -q '"fraction_mode": "random"' dt_a/config.json || fail "dt fraction_mode"
+dt --data-fraction 0.5 --fraction-mode reference --seed 3 --out dt_r3
+dt --data-fraction 0.5 --fraction-mode reference --seed 4 --out dt_r4
+[ "$(num dt_r3/config.json episodes)" = 5 ] || fail "dt reference episodes"
+[ "$(num dt_r3/config.json transitions)" = "$(num dt_r4/config.json transitions)" ] || fail "dt reference subset"
 
 # bad input: exit 2 naming the problem
 expect2 'data-fraction.*expected a number in \(0, 1\]' train cql --dataset pendulum_medium.h5 --env pendulum --data-fraction 0 --out bad
@@ -90,6 +97,6 @@ sed 's/"data_fraction": \[0.25, 1\]/"data_fraction": [0, 1]/' data_ratio.json > 
 expect2 'data_fraction \(got 0, expected a number in \(0, 1\]\)' sweep bad1.json --dry-run
 sed 's/"data_fraction": \[0.25, 1\]/"data_fraction": [0.5, 0.5]/' data_ratio.json > bad2.json
 expect2 'distinct fractions' sweep bad2.json --dry-run
-sed 's/"fraction-mode": "first"/"data-fraction": 0.5/' data_ratio.json > bad3.json
+sed 's/"fraction-mode": "reference"/"data-fraction": 0.5/' data_ratio.json > bad3.json
 expect2 'train.data-fraction.*top-level "data_fraction" axis' sweep bad3.json --dry-run
 echo "data ratio OK"

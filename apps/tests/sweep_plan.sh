@@ -26,10 +26,11 @@ cells = p["cells"]
 assert len(cells) == 8, len(cells)
 assert p["threads_per_run"] >= 1
 c0 = cells[0]
-assert c0["dir"] == tmp + "/runs/pendulum-medium/CQL/seed0", c0["dir"]
+# paths stay relative to the sweep file's folder (steps run there), absolute ones absolute
+assert c0["dir"] == "runs/pendulum-medium/CQL/seed0", c0["dir"]
 assert "pretrain" not in c0
 t = c0["train"]
-assert t[:7] == ["--quiet", "train", "cql", "--dataset", tmp + "/pm.h5", "--env", "pendulum"], t
+assert t[:7] == ["--quiet", "train", "cql", "--dataset", "pm.h5", "--env", "pendulum"], t
 assert "--safe-q" in t and t[t.index("--updates") + 1] == "200" and t[-4:] == ["--seed", "0", "--out", c0["dir"]]
 mdp = [c for c in cells if c["variant"] == "CQL+MDP"]
 assert all(c["train"][c["train"].index("--updates") + 1] == "300" for c in mdp)   # variant override
@@ -43,8 +44,12 @@ pr = mdp[0]["pretrain"]["pretrain"]
 assert pr[:4] == ["--quiet", "pretrain", "cql", "--data"] and "--env" in pr, pr
 assert "--init" in mdp[0]["train"]
 assert cells[4]["dataset"] == "pendulum-expert" and cells[4]["train"][4] == "/data/pe.h5"
+assert mdp[0]["pretrain"]["dir"].startswith("runs/_pretrain/"), mdp[0]["pretrain"]["dir"]
 print("plan OK")
 PY
+# --out on the command line is taken relative to where the command runs
+over=$(cd "$tmp" && "$bin" sweep sweep.json --dry-run --out elsewhere)
+grep -q "\"dir\":\"$tmp/elsewhere/pendulum-medium/CQL/seed0\"" <<<"$over"
 "$bin" sweep "$tmp/sweep.json" --slurm "$tmp/job.sbatch" | grep -q '"array_tasks":8'
 grep -q '^#SBATCH --array=0-7%4$' "$tmp/job.sbatch"
 grep -q '^#SBATCH --partition=cpu$' "$tmp/job.sbatch"
