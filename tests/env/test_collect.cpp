@@ -179,11 +179,21 @@ TEST_CASE("ReplaySubsample: every rollout while they fit, then every 2^k-th from
   auto rollout = [](Index id, Index length) {
     EpisodeRecord e;
     e.rewards = Vec<double>::Constant(length, static_cast<double>(id));
+    e.observations = Mat<double>::Constant(length, 2, static_cast<double>(id));
+    e.terminals.assign(static_cast<std::size_t>(length), 0);
+    e.timeouts.assign(static_cast<std::size_t>(length), 0);
+    e.timeouts.back() = 1;
     return e;
   };
-  auto ids = [](const detail::ReplaySubsample& r) {
+  auto ids = [](const detail::ReplaySubsample& r) {  // and every kept record is whole
     std::vector<Index> out;
-    for (const auto& e : r.kept()) out.push_back(static_cast<Index>(e.rewards(0)));
+    for (const auto& e : r.kept()) {
+      const auto n = static_cast<std::size_t>(e.length());
+      CHECK((e.terminals.size() == n && e.timeouts.size() == n && e.timeouts.back() == 1));
+      CHECK(e.observations.rows() == e.length());
+      CHECK(e.observations(0, 1) == e.rewards(0));
+      out.push_back(static_cast<Index>(e.rewards(0)));
+    }
     return out;
   };
   detail::ReplaySubsample fits(100);

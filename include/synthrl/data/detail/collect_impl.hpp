@@ -119,8 +119,10 @@ class ReplaySubsample {
     rows_ = 0;
     for (std::size_t r = 0; r < kept_.size(); ++r) {
       if (ids_[r] % stride_ != 0) continue;
-      ids_[w] = ids_[r];
-      kept_[w] = std::move(kept_[r]);
+      if (w != r) {  // (a self-move would empty the record's std::vectors)
+        ids_[w] = ids_[r];
+        kept_[w] = std::move(kept_[r]);
+      }
       rows_ += kept_[w++].length();
     }
     ids_.resize(w);
