@@ -60,6 +60,11 @@ if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
                    ${CMAKE_CURRENT_SOURCE_DIR}/../examples/sweeps/data_ratio.json)
   set_tests_properties(app.data_ratio PROPERTIES LABELS "unit;app")
 endif()
+if(SYNTHRL_BUILD_TESTS AND TARGET synthrl::hdf5)
+  # The main job's --quick mode with tiny schedules: its steps, tables, CIs and verdicts.
+  add_test(NAME app.demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/demo.sh $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(app.demo PROPERTIES LABELS "unit;app")
+endif()
 if(SYNTHRL_BUILD_TESTS)
   # `report --stats`, `report --table speed` and `plot --iqm` on hand-made runs with known numbers.
   add_test(NAME app.report_stats
