@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "optim/optim_test_util.hpp"
@@ -288,4 +289,87 @@ TEST_CASE("Checkpoint: files that are not checkpoints and bad names", "[io][chec
   w.set_counter("k", 1);
   CHECK_THROWS_AS(w.set_counter("k", 2), InvalidArgument);
   CHECK_THROWS_AS(w.set_attr("synthrl_checkpoint", "x"), InvalidArgument);
+}
+
+namespace {
+// Flips one byte of the first occurrence of `bytes` in the file; false if absent.
+bool flip_byte_of(const std::string& path, const void* bytes, std::size_t n) {
+  std::string content;
+  {
+    std::ifstream in(path, std::ios::binary);
+    content.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto at = content.find(std::string(static_cast<const char*>(bytes), n));
+  if (at == std::string::npos) return false;
+  content[at + n / 2] = static_cast<char>(content[at + n / 2] ^ 0x10);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << content;
+  return true;
+}
+}  // namespace
+
+TEST_CASE("Checkpoint: a flipped byte in tensor data is refused (checksum)", "[io][checkpoint]") {
+  TempDir dir;
+  const std::string path = dir.file("c.h5");
+  TinyModule<float> m;
+  randomise(m, 11);
+  Rng rng(5);
+  {
+    CheckpointWriter w(path);
+    w.add_module("actor", m);
+    w.add_rng("rng", rng);
+    w.set_counter("update", 40);
+    w.commit();
+  }
+  TinyModule<float> loaded;
+  CheckpointReader(path).load_module("actor", loaded);
+  CHECK(same_bits(loaded.w, m.w));
+  CHECK(CheckpointReader(path).version() == 2);
+  REQUIRE(flip_byte_of(path, m.w.data(), sizeof(float) * static_cast<std::size_t>(m.w.size())));
+  CHECK_THROWS_WITH(CheckpointReader(path).load_module("actor", loaded),
+                    Catch::Contains("checksum of 'actor/fc.weight'") && Catch::Contains("damaged"));
+  CHECK_NOTHROW(CheckpointReader(path).load_rng("rng", rng));  // the other objects are intact
+  const Rng::State s = Rng(5).save();
+  REQUIRE(flip_byte_of(path, s.words, sizeof s.words));
+  CHECK_THROWS_AS(CheckpointReader(path).load_rng("rng", rng), DataError);
+}
+
+TEST_CASE("Checkpoint: counters out of range are refused", "[io][checkpoint]") {
+  TempDir dir;
+  const std::string path = dir.file("c.h5");
+  {
+    CheckpointWriter w(path);
+    w.set_counter("update", -5);
+    w.set_counter("big", std::int64_t{1} << 62);
+    w.commit();
+  }
+  CheckpointReader r(path);
+  CHECK(r.counter("update") == -5);
+  CHECK_THROWS_WITH(r.counter("update", 0, kMaxCheckpointUpdates),
+                    Catch::Contains("counter 'update'") && Catch::Contains("got -5"));
+  CHECK_THROWS_AS(r.counter("big", 0, kMaxCheckpointUpdates), DataError);
+}
+
+TEST_CASE("Checkpoint: version 1 files (no checksums) are read unverified", "[io][checkpoint]") {
+  TempDir dir;
+  const std::string path = dir.file("v1.h5");
+  TinyModule<float> m;
+  randomise(m, 12);
+  {
+    CheckpointWriter w(path);
+    w.add_module("actor", m);
+    w.commit();
+  }
+  {
+    auto f = h5::File::open(path, true);
+    f.root().write_attr("synthrl_checkpoint", std::int64_t{1});
+  }
+  CHECK(CheckpointReader(path).version() == 1);
+  TinyModule<float> loaded;
+  CheckpointReader(path).load_module("actor", loaded);
+  CHECK(same_bits(loaded.w, m.w));
+  {
+    auto f = h5::File::open(path, true);
+    f.root().write_attr("synthrl_checkpoint", std::int64_t{3});
+  }
+  CHECK_THROWS_WITH(CheckpointReader(path), Catch::Contains("format version"));
 }

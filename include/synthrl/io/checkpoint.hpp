@@ -23,6 +23,10 @@
 /// `weight_decay`, and one subgroup per distinct tensor, named after its first occurrence, in
 /// state order (attribute `index`).
 ///
+/// Integrity: every dataset carries the int64 attribute `checksum` (ckpt_detail::checksum of its
+/// values), checked when it is loaded, so a flipped byte in tensor data is a DataError naming
+/// the tensor. Files of format version 1 (written before checksums) are loaded unverified.
+///
 /// Errors: a missing file, or one that is not HDF5, throws IoError; an HDF5 file that is not a
 /// checkpoint, a missing or extra tensor, or a shape/dtype mismatch throws DataError naming the
 /// tensor and both shapes; bad names throw InvalidArgument.
@@ -43,6 +47,10 @@
 #include "synthrl/optim/param_module.hpp"
 
 namespace synthrl {
+
+/// Largest update counter (and milliseconds counter) a trainer accepts from a checkpoint: far
+/// beyond any run, far below an overflow.
+inline constexpr std::int64_t kMaxCheckpointUpdates = std::int64_t{1} << 50;
 
 /// Writes a checkpoint; the file appears at `path` only on `commit()`.
 class CheckpointWriter {
@@ -68,8 +76,8 @@ class CheckpointWriter {
   template <class Optimizer>
   void add_optimizer(const std::string& name, Optimizer& opt) {
     const h5::Group g = new_top("CheckpointWriter::add_optimizer", name, "optimizer");
-    g.write_attr("class", opt.kind());
-    g.write_attr("variant", ckpt_detail::variant_name(opt));
+    g.write_attr("class", std::string(opt.kind()), kFixed);
+    g.write_attr("variant", ckpt_detail::variant_name(opt), kFixed);
     g.write_attr("steps", static_cast<std::int64_t>(opt.steps()));
     g.write_attr("lr", opt.lr());
     g.write_attr("beta1", opt.beta1());
@@ -83,7 +91,7 @@ class CheckpointWriter {
       s.write_attr("index", index++);
       write_tensor(s, "exp_avg", m.data(), m.rows(), m.cols());
       write_tensor(s, "exp_avg_sq", v.data(), v.rows(), v.cols());
-      s.write_scalar("step", step);
+      stamp(s.write_scalar("step", step), &step, sizeof step);
     });
   }
 
@@ -93,7 +101,8 @@ class CheckpointWriter {
     ckpt_detail::check_free(file_.root(), "CheckpointWriter::add_rng", name);
     const Rng::State s = rng.save();
     const h5::Dataset d = file_.root().write(name, s.words, h5::Shape{6});
-    d.write_attr("kind", std::string("rng"));
+    d.write_attr("kind", std::string("rng"), kFixed);
+    stamp(d, s.words, sizeof s.words);
   }
 
   /// Stores a free-standing matrix (normaliser statistics and the like) as /<name>.
@@ -103,7 +112,7 @@ class CheckpointWriter {
     ckpt_detail::check_name("CheckpointWriter::add_tensor", "name", name);
     ckpt_detail::check_free(file_.root(), "CheckpointWriter::add_tensor", name);
     write_tensor(file_.root(), name, m.data(), m.rows(), m.cols())
-        .write_attr("kind", std::string("tensor"));
+        .write_attr("kind", std::string("tensor"), kFixed);
   }
 
   /// Sets integer counter `name` (replaces an earlier value).
@@ -111,7 +120,7 @@ class CheckpointWriter {
     ckpt_detail::check_name("CheckpointWriter::set_counter", "name", name);
     if (counters_->exists(name))
       fail<InvalidArgument>("CheckpointWriter::set_counter", "counter '" + name + "' set twice");
-    counters_->write_scalar(name, value);
+    stamp(counters_->write_scalar(name, value), &value, sizeof value);
   }
 
   /// Sets string attribute `name` of the checkpoint (e.g. the JSON config).
@@ -120,7 +129,7 @@ class CheckpointWriter {
     if (name == "synthrl_checkpoint")
       fail<InvalidArgument>("CheckpointWriter::set_attr", "attribute name", name,
                             "a name other than the reserved 'synthrl_checkpoint'");
-    file_.root().write_attr(name, text);
+    file_.root().write_attr(name, text, kFixed);
   }
 
   /// Closes the file and renames it onto the target path.
@@ -134,15 +143,24 @@ class CheckpointWriter {
     ckpt_detail::check_name(where, "name", name);
     ckpt_detail::check_free(file_.root(), where, name);
     h5::Group g = file_.root().create_group(name);
-    g.write_attr("kind", std::string(kind));
+    g.write_attr("kind", std::string(kind), kFixed);
     return g;
   }
   template <class T>
   static h5::Dataset write_tensor(const h5::Group& g, const std::string& name, const T* data,
                                   Index rows, Index cols) {
-    return g.write(name, data,
-                   h5::Shape{static_cast<std::size_t>(rows), static_cast<std::size_t>(cols)});
+    h5::Dataset d = g.write(
+        name, data, h5::Shape{static_cast<std::size_t>(rows), static_cast<std::size_t>(cols)});
+    stamp(d, data, static_cast<std::size_t>(rows * cols) * sizeof(T));
+    return d;
   }
+  static void stamp(const h5::Dataset& d, const void* data, std::size_t bytes) {
+    d.write_attr(ckpt_detail::kChecksum, ckpt_detail::checksum(data, bytes));
+  }
+
+  // Strings are stored fixed-length, in the (checksummed) object headers: variable-length ones
+  // live in HDF5's global heap, which has no checksum, and a damaged heap can crash a reader.
+  static constexpr h5::StringKind kFixed = h5::StringKind::Fixed;
 
   h5::File file_;
   std::optional<h5::Group> counters_;
@@ -152,7 +170,12 @@ class CheckpointWriter {
 class CheckpointReader {
  public:
   /// Opens `path`. IoError if missing or not HDF5; DataError if not a synthrl checkpoint.
-  explicit CheckpointReader(const std::string& path) : file_(ckpt_detail::open(path)) {}
+  explicit CheckpointReader(const std::string& path)
+      : file_(ckpt_detail::open(path)),
+        version_(file_.root().read_attr<std::int64_t>("synthrl_checkpoint")) {}
+
+  /// Format version of the file (1: written before checksums, read unverified).
+  std::int64_t version() const { return version_; }
 
   /// Names of the stored top-level objects (modules, optimisers, rngs, tensors), in name order.
   std::vector<std::string> names() const {
@@ -178,7 +201,7 @@ class CheckpointReader {
     });
     ckpt_detail::check_no_extra(where, g, name, seen);
     module.visit_params([&](std::string_view pname, auto& value, auto&) {
-      read_tensor_into(g, std::string(pname), value);
+      read_tensor_into(g, name, std::string(pname), value);
     });
   }
 
@@ -212,11 +235,21 @@ class CheckpointReader {
     ckpt_detail::check_no_extra(where, g, name, seen);
     opt.visit_state([&](std::string_view pname, auto& m, auto& v, std::int64_t& step) {
       const h5::Group s = g.group(std::string(pname));
-      read_tensor_into(s, "exp_avg", m);
-      read_tensor_into(s, "exp_avg_sq", v);
-      step = s.dataset("step").read<std::int64_t>().at(0);
+      const std::string path = name + "/" + std::string(pname);
+      read_tensor_into(s, path, "exp_avg", m);
+      read_tensor_into(s, path, "exp_avg_sq", v);
+      const h5::Dataset d = s.dataset("step");
+      const std::int64_t stored = d.read<std::int64_t>().at(0);
+      ckpt_detail::verify_checksum("CheckpointReader::load_optimizer", d, version_, path + "/step",
+                                   &stored, sizeof stored);
+      if (stored < 0)
+        fail<DataError>("CheckpointReader::load_optimizer", "'" + path + "/step'", stored, ">= 0");
+      step = stored;
     });
-    opt.set_steps(g.read_attr<std::int64_t>("steps"));
+    const auto steps = g.read_attr<std::int64_t>("steps");
+    if (steps < 0)
+      fail<DataError>("CheckpointReader::load_optimizer", "steps of '" + name + "'", steps, ">= 0");
+    opt.set_steps(steps);
     opt.set_lr(g.read_attr<double>("lr"));
   }
 
@@ -232,6 +265,7 @@ class CheckpointReader {
                       "uint64 (6)");
     Rng::State s{};
     d.read_into(s.words, 6);
+    ckpt_detail::verify_checksum(where, d, version_, name, s.words, sizeof s.words);
     return s;
   }
 
@@ -244,7 +278,10 @@ class CheckpointReader {
       fail<DataError>(where, "tensor '" + name + "'",
                       std::string(dtype_name(d.dtype())) + " " + ckpt_detail::shape_text(d.shape()),
                       std::string(dtype_name(dtype_of<T>())) + " of rank 2");
-    return d.read_matrix<T>();
+    Mat<T> m = d.read_matrix<T>();
+    ckpt_detail::verify_checksum(where, d, version_, name, m.data(),
+                                 static_cast<std::size_t>(m.size()) * sizeof(T));
+    return m;
   }
 
   /// Integer counter `name`; DataError if absent.
@@ -254,7 +291,20 @@ class CheckpointReader {
       fail<DataError>("CheckpointReader::counter",
                       "missing counter '" + name + "' in '" + file_.path() + "'");
     ckpt_detail::check_scalar_int("CheckpointReader::counter", c, name);
-    return c.dataset(name).read<std::int64_t>().at(0);
+    const h5::Dataset d = c.dataset(name);
+    const std::int64_t v = d.read<std::int64_t>().at(0);
+    ckpt_detail::verify_checksum("CheckpointReader::counter", d, version_, "counters/" + name, &v,
+                                 sizeof v);
+    return v;
+  }
+  /// Counter `name`, which must lie in [lo, hi]: DataError otherwise (a damaged file).
+  std::int64_t counter(const std::string& name, std::int64_t lo, std::int64_t hi) const {
+    const std::int64_t v = counter(name);
+    if (v < lo || v > hi)
+      fail<DataError>("CheckpointReader::counter",
+                      "counter '" + name + "' in '" + file_.path() + "'", v,
+                      "in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
   }
   bool has_counter(const std::string& name) const {
     return file_.root().group(ckpt_detail::kCounters).exists(name);
@@ -299,11 +349,16 @@ class CheckpointReader {
                       dtype_name(dtype_of<T>()));
   }
   template <class M>
-  static void read_tensor_into(const h5::Group& g, const std::string& rel, M& dst) {
-    g.dataset(rel).read_into(dst.data(), static_cast<std::size_t>(dst.size()));
+  void read_tensor_into(const h5::Group& g, const std::string& owner, const std::string& rel,
+                        M& dst) const {
+    const h5::Dataset d = g.dataset(rel);
+    d.read_into(dst.data(), static_cast<std::size_t>(dst.size()));
+    ckpt_detail::verify_checksum("CheckpointReader", d, version_, owner + "/" + rel, dst.data(),
+                                 static_cast<std::size_t>(dst.size()) * sizeof(dst.data()[0]));
   }
 
   h5::File file_;
+  std::int64_t version_ = 0;
 };
 
 }  // namespace synthrl

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -17,8 +19,53 @@
 
 namespace synthrl::ckpt_detail {
 
-/// Value of the root attribute `synthrl_checkpoint`.
-inline constexpr std::int64_t kFormatVersion = 1;
+/// Value of the root attribute `synthrl_checkpoint`. Version 2 adds the attribute `checksum`
+/// to every dataset; version 1 files (no checksums) are still read, unverified.
+inline constexpr std::int64_t kFormatVersion = 2;
+inline constexpr std::int64_t kFirstVersionWithChecksums = 2;
+/// Attribute of every dataset (version 2): the int64 checksum of its values as written.
+inline constexpr const char* kChecksum = "checksum";
+
+/// 64-bit checksum of `n` bytes (8-byte words mixed as in MurmurHash3's finaliser), stored as
+/// int64. Any change of a byte changes it with probability 1 - 2^-64 or so.
+inline std::int64_t checksum(const void* data, std::size_t n) {
+  auto mix = [](std::uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    x ^= x >> 33;
+    return x;
+  };
+  const auto* p = static_cast<const unsigned char*>(data);
+  std::uint64_t h = 0x9e3779b97f4a7c15ULL ^ static_cast<std::uint64_t>(n);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, p + i, 8);
+    h = mix(h ^ mix(w + 0x632be59bd9b4e019ULL)) + 0x9e3779b97f4a7c15ULL;
+  }
+  std::uint64_t tail = 0;
+  for (std::size_t k = 0; i + k < n; ++k) tail |= static_cast<std::uint64_t>(p[i + k]) << (8 * k);
+  h = mix(h ^ mix(tail + 0x632be59bd9b4e019ULL + n));
+  std::int64_t out = 0;
+  std::memcpy(&out, &h, sizeof out);
+  return out;
+}
+
+/// Checks the values read from dataset `d` against its stored checksum (files of version >= 2):
+/// DataError naming the object when it is missing or differs.
+inline void verify_checksum(std::string_view where, const h5::Dataset& d, std::int64_t version,
+                            const std::string& what, const void* data, std::size_t bytes) {
+  if (version < kFirstVersionWithChecksums) return;
+  if (!d.has_attr(kChecksum))
+    fail<DataError>(where, "no checksum on '" + what + "' in '" + d.file() + "'");
+  const std::int64_t stored = d.read_attr<std::int64_t>(kChecksum);
+  const std::int64_t actual = checksum(data, bytes);
+  if (stored != actual)
+    fail<DataError>(where, "checksum of '" + what + "' in '" + d.file() + "' (the file is damaged)",
+                    actual, stored);
+}
 /// Reserved top-level group of the integer counters.
 inline constexpr const char* kCounters = "counters";
 
@@ -69,8 +116,9 @@ inline h5::File open(const std::string& path) {
                                "' is an HDF5 file but not a synthrl checkpoint "
                                "(no 'synthrl_checkpoint' attribute)");
   const auto version = f->root().read_attr<std::int64_t>("synthrl_checkpoint");
-  if (version != kFormatVersion)
-    fail<DataError>(where, "format version of '" + path + "'", version, kFormatVersion);
+  if (version < 1 || version > kFormatVersion)
+    fail<DataError>(where, "format version of '" + path + "'", version,
+                    "1 to " + std::to_string(kFormatVersion));
   return std::move(*f);
 }
 

@@ -63,7 +63,11 @@ class File {
     if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0)
       throw IoError(detail::message("h5::File::commit", "cannot flush", path_, ""));
     root_.reset();
-    file_.reset();
+    const hid_t id = file_.get();
+    const herr_t closed = H5Fclose(id);
+    file_ = detail::Handle();  // closed (or, after a failed close, left to HDF5)
+    if (closed < 0)            // never publish a file whose close failed
+      throw IoError(detail::message("h5::File::commit", "cannot close", path_, ""));
     atomic_->commit();
     atomic_.reset();
   }

@@ -17,9 +17,12 @@
 namespace synthrl::h5::detail {
 
 /// Turns off HDF5's automatic error printing (once per process); failures become exceptions.
+/// Also keeps HDF5 from closing files in an exit handler: a file whose flush failed (a full
+/// disk) would crash it there, after the error was reported. Every file is closed by its owner.
 inline void silence_errors() {
   static std::once_flag once;
   std::call_once(once, [] {
+    H5dont_atexit();
     H5open();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   });
