@@ -1,5 +1,5 @@
-// `synthrl pretrain cql` and `synthrl train cql` (CLI.md): forward-dynamics pre-training of the
-// CQL critics on synthetic transitions, and SAC+CQL on an offline dataset with evaluation in
+// `synthrl pretrain cql` and `synthrl train cql` (docs/cli.md): forward-dynamics pre-training of
+// the CQL critics on synthetic transitions, and SAC+CQL on an offline dataset with evaluation in
 // the environment. Thin layer over include/synthrl/algo/{cql,pretrain}/.
 #include <algorithm>
 #include <chrono>
@@ -105,6 +105,7 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   cfg.seed = o.seed;
   cfg.threads = std::min(o.threads, 2);  // two lanes at most
   cfg.validate(cmd);
+  synthrl::require_regular_file(cmd, "--data", o.data);
   synthrl::TransitionData td;
   if (ends_with(o.data, ".csv")) td = synthrl::read_transition_csv(o.data);
   else if (ends_with(o.data, ".h5") || ends_with(o.data, ".hdf5")) td = synthrl::read_transition_hdf5(o.data);
@@ -115,10 +116,17 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
     max_s = std::max({max_s, td.states[i], td.next_states[i]});
     max_a = std::max(max_a, td.actions[i]);
   }
-  const Index S = o.states ? o.states : max_s + 1, A = o.actions ? o.actions : max_a + 1;
+  const Index S = o.states ? o.states : Index{max_s} + 1,
+              A = o.actions ? o.actions : Index{max_a} + 1;
+  // The index tables hold one vector per id: refuse sizes that could never be allocated.
+  if (static_cast<long double>(S) * cfg.obs_dim + static_cast<long double>(A) * cfg.act_dim >
+      static_cast<long double>(Index{1} << 30))
+    bad(cmd, "--states/--actions", std::to_string(S) + "/" + std::to_string(A),
+        "tables of at most 2^30 numbers (states x obs_dim + actions x act_dim)");
   const synthrl::IndexTables tables(S, A, cfg.obs_dim, cfg.act_dim, 0);
 
   synthrl::RunDir run(o.out, o.resume);
+  run.check_not_inputs(cmd, {{"--data", o.data}});
   synthrl::Rng init_rng(cfg.seed, 1);  // the same stream `train cql` initialises critics from
   synthrl::CqlLearner<float> agent(cfg, init_rng);
   synthrl::ForwardDynamicsConfig pc;
@@ -158,10 +166,11 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
     r.load_module("qf2", agent.critic(1));
     r.load_optimizer("qf_opt", agent.q_optimizer());
     r.load_rng("rng", pre.rng());
-    pre.set_updates(r.counter("update"));
+    pre.set_updates(r.counter("update", 0, synthrl::kMaxCheckpointUpdates));
     run.truncate_after(pre.updates());
   } else {
     run.write_config(config);
+    save();  // the first checkpoint comes before the first progress row
   }
   const auto t0 = std::chrono::steady_clock::now();
   const double base = run.rows().empty() ? 0.0 : run.rows().back().seconds;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Command-line contract of `synthrl pretrain cql` and `synthrl train cql` (CLI.md): run
+# Command-line contract of `synthrl pretrain cql` and `synthrl train cql` (docs/cli.md): run
 # directories, JSON on stdout, --resume, --init from a pre-training run, exit codes.
 set -u
 BIN="$1"

@@ -4,11 +4,17 @@
 ///   config.json    every hyper-parameter, seed, version      (written once, atomically)
 ///   progress.csv   one row per evaluation: update, seconds, <metrics...>, return, normalized_score
 ///   checkpoint.h5  parameters, optimiser state, RNG state, update counter (written by the trainer)
-///   summary.json   final (mean normalized score of the last four evaluations), best, updates, seconds
+///   summary.json   final (mean normalized score of the last four evaluations), best, updates,
+///   seconds
 /// Every file is written to a temporary file in the same directory and renamed, so a reader never
 /// sees a half-written file. progress.csv is rewritten whole at each evaluation (it is small).
+/// A trainer writes its first checkpoint before its first progress row (append refuses a row
+/// otherwise), so every row on disk is covered by a checkpoint: resume drops the rows after the
+/// checkpoint's update counter and recomputes them.
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -20,6 +26,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/io/atomic_file.hpp"
 #include "synthrl/io/json_writer.hpp"
+#include "synthrl/io/paths.hpp"
 
 namespace synthrl {
 
@@ -34,16 +41,42 @@ class RunDir {
  public:
   /// Opens (creating if needed) the run directory `dir`. Without `resume`, an existing
   /// checkpoint or summary there is an error (refusing to overwrite a finished run).
+  /// With `resume` and no checkpoint, a directory that holds no progress.csv and no
+  /// summary.json (new, empty, or killed before its first checkpoint) starts the run afresh;
+  /// one that does is an error, since its rows could not be continued. Temporary files of an
+  /// interrupted write (`<file>.tmp-*`) are removed.
   RunDir(std::filesystem::path dir, bool resume) : dir_(std::move(dir)) {
+    namespace fs = std::filesystem;
     std::error_code ec;
-    std::filesystem::create_directories(dir_, ec);
-    if (ec || !std::filesystem::is_directory(dir_))
+    fs::create_directories(dir_, ec);
+    if (ec || !fs::is_directory(dir_))
       fail<IoError>("RunDir::RunDir", "cannot create run directory " + dir_.string());
-    if (!resume && (std::filesystem::exists(checkpoint_path()) ||
-                    std::filesystem::exists(summary_path())))
+    if (!resume && (fs::exists(checkpoint_path()) || fs::exists(summary_path())))
       fail<InvalidArgument>("RunDir::RunDir",
                             dir_.string() + " already holds a run (use --resume or a new --out)");
-    if (resume) rows_ = read_progress();
+    if (resume && !fs::exists(checkpoint_path()) &&
+        (fs::exists(progress_path()) || fs::exists(summary_path())))
+      fail<InvalidArgument>("RunDir::RunDir", "--resume of " + dir_.string(),
+                            "progress.csv or summary.json without checkpoint.h5",
+                            "a checkpoint to continue from (or a new --out)");
+    remove_stale_temporaries();
+    if (resume && fs::exists(checkpoint_path())) rows_ = read_progress();
+  }
+
+  /// A finished or running run opened for reading (report, plot): nothing is created, removed
+  /// or checked; rows() holds its progress.csv (none if absent).
+  static RunDir read_only(std::filesystem::path dir) { return RunDir(std::move(dir)); }
+
+  /// InvalidArgument when one of `inputs` is a file this run writes (also through links).
+  /// Call before anything is written.
+  void check_not_inputs(std::string_view where, const std::vector<NamedPath>& inputs) const {
+    check_outputs_not_inputs(where,
+                             {{"--out", config_path()},
+                              {"--out", progress_path()},
+                              {"--out", checkpoint_path()},
+                              {"--out", summary_path()},
+                              {"--out", dir_}},
+                             inputs);
   }
 
   const std::filesystem::path& path() const { return dir_; }
@@ -66,7 +99,11 @@ class RunDir {
   }
 
   /// Appends an evaluation row and rewrites progress.csv. All rows must have the same columns.
+  /// The first checkpoint comes first: a row without one could not be continued on resume.
   void append(ProgressRow row) {
+    if (!std::filesystem::exists(checkpoint_path()))
+      fail<LogicError>("RunDir::append",
+                       "a progress row before the first checkpoint in " + dir_.string());
     if (!rows_.empty() && !same_columns(rows_.front(), row))
       fail<InvalidArgument>("RunDir::append", "progress row columns differ from the first row");
     rows_.push_back(std::move(row));
@@ -106,6 +143,19 @@ class RunDir {
   }
 
  private:
+  explicit RunDir(std::filesystem::path dir) : dir_(std::move(dir)) { rows_ = read_progress(); }
+
+  void remove_stale_temporaries() const {
+    std::vector<std::filesystem::path> stale;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
+      const std::string name = e.path().filename().string();
+      for (const char* base : {"config.json", "progress.csv", "checkpoint.h5", "summary.json"})
+        if (name.rfind(std::string(base) + ".tmp-", 0) == 0) stale.push_back(e.path());
+    }
+    for (const auto& f : stale) std::filesystem::remove(f, ec);
+  }
+
   static bool same_columns(const ProgressRow& a, const ProgressRow& b) {
     if (a.values.size() != b.values.size()) return false;
     for (std::size_t i = 0; i < a.values.size(); ++i)
@@ -129,6 +179,19 @@ class RunDir {
     write_file_atomic(progress_path().string(), os.str());
   }
 
+  // One cell of progress.csv: a number ("nan" allowed for metrics), or an integer update in
+  // [0, 2^53]. DataError naming the file and row otherwise.
+  double number(const std::string& cell, std::size_t row, bool update) const {
+    char* end = nullptr;
+    const double v = cell.empty() ? std::nan("") : std::strtod(cell.c_str(), &end);
+    const bool whole = !cell.empty() && end == cell.c_str() + cell.size();
+    if (!whole || (update && !(v >= 0 && v <= 9007199254740992.0 && v == std::floor(v))))
+      fail<DataError>("RunDir::read_progress",
+                      progress_path().string() + " row " + std::to_string(row + 1) + " value",
+                      "'" + cell + "'", update ? "an update count >= 0" : "a number");
+    return v;
+  }
+
   std::vector<ProgressRow> read_progress() const {
     std::vector<ProgressRow> rows;
     std::ifstream in(progress_path());
@@ -150,9 +213,12 @@ class RunDir {
       ProgressRow r;
       std::size_t col = 0;
       while (std::getline(ss, cell, ',')) {
-        if (col == 0) r.update = std::stoll(cell);
-        else if (col == 1) r.seconds = std::stod(cell);
-        else if (col < header.size()) r.values.emplace_back(header[col], std::stod(cell));
+        if (col == 0)
+          r.update = static_cast<std::int64_t>(number(cell, rows.size(), true));
+        else if (col == 1)
+          r.seconds = number(cell, rows.size(), false);
+        else if (col < header.size())
+          r.values.emplace_back(header[col], number(cell, rows.size(), false));
         ++col;
       }
       if (col != header.size())

@@ -88,7 +88,7 @@ void load_cql_checkpoint(Trainer& tr, const std::filesystem::path& path) {
   tr.learner().visit_modules([&](std::string_view name, auto& m) { r.load_module(std::string(name), m); });
   tr.learner().visit_optimizers([&](std::string_view name, auto& o) { r.load_optimizer(std::string(name), o); });
   r.load_rng("rng", tr.rng());
-  tr.set_updates(r.counter("update"));
+  tr.set_updates(r.counter("update", 0, kMaxCheckpointUpdates));
 }
 
 /// Loads pre-trained critics ("qf1", "qf2"; optionally "qf_opt") and hard-copies the targets.
@@ -116,6 +116,25 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
                    const CqlRunOptions& opt) {
   if (!(opt.data_fraction > 0.0 && opt.data_fraction <= 1.0))
     fail<InvalidArgument>("run_cql", "data_fraction", opt.data_fraction, "in (0, 1]");
+  // The critic pass stacks batch x cql_n_actions sampled actions of each kind: refuse sizes
+  // whose row count would overflow or could never be allocated (one flag each is not enough).
+  const long double stacked = static_cast<long double>(cfg.batch) *
+                              (2.0L * static_cast<long double>(cfg.cql_n_actions) + 1.0L);
+  if (!(stacked <= static_cast<long double>(std::int64_t{1} << 31)))
+    fail<InvalidArgument>("run_cql", "--batch x --cql-n-actions",
+                          std::to_string(cfg.batch) + " x " + std::to_string(cfg.cql_n_actions),
+                          "batch x (2 x cql_n_actions + 1) <= 2^31 rows");
+  for (const auto* hidden : {&cfg.critic_hidden, &cfg.actor_hidden}) {
+    long double weights = 0, in = static_cast<long double>(cfg.obs_dim + cfg.act_dim);
+    for (const Index h : *hidden) {
+      weights += in * static_cast<long double>(h);
+      in = static_cast<long double>(h);
+    }
+    if (!(weights <= static_cast<long double>(std::int64_t{1} << 30)))
+      fail<InvalidArgument>("run_cql", "--hidden", static_cast<double>(weights),
+                            "layer sizes with at most 2^30 weights per network");
+  }
+  run.check_not_inputs("run_cql", {{"--dataset", opt.dataset}, {"--init", opt.init_checkpoint}});
   CqlTrainer<T> tr(cfg, data);
   JsonObject config = cfg.to_json();
   config.set("algorithm", "cql")
@@ -142,6 +161,7 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
     if (!opt.init_checkpoint.empty())
       load_pretrained_critics(tr.learner(), opt.init_checkpoint, opt.init_keep_optimizer);
     run.write_config(config);
+    save_cql_checkpoint(tr, ckpt, config_text, data_attrs);  // before the first progress row
   }
   const auto ref = find_reference_scores(opt.env_name);
   const auto t0 = std::chrono::steady_clock::now();

@@ -129,6 +129,9 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
                                 TokenRows* val, const JsonObject& config_json) {
   using T = float;
   RunDir run(cfg.out, cfg.resume);
+  run.check_not_inputs(
+      "pretrain",
+      {{"--data", cfg.data}, {"--bpe-vocab", cfg.bpe_vocab}, {"--bpe-merges", cfg.bpe_merges}});
   Rng init_rng(cfg.opt.seed, 11);
   GptLm<T> lm(lmc, init_rng);
   AdamW<T> opt = make_pretrain_optimizer(lm, cfg.opt);
@@ -147,11 +150,10 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
     r.load_module("model", lm);
     r.load_optimizer("optimizer", opt);
     r.load_rng("dropout_rng", trainer.dropout_rng());
-    start = r.counter("update");
-    if (r.has_counter("milliseconds")) seconds0 = static_cast<double>(r.counter("milliseconds")) / 1000.0;
+    start = r.counter("update", 0, kMaxCheckpointUpdates);
+    if (r.has_counter("milliseconds"))
+      seconds0 = static_cast<double>(r.counter("milliseconds", 0, kMaxCheckpointUpdates)) / 1000.0;
     run.truncate_after(start);
-  } else {
-    run.write_config(config_json);
   }
   train.seek(start);
   const auto t0 = std::chrono::steady_clock::now();
@@ -169,6 +171,10 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
     w.set_attr("config", config_json.dump());
     w.commit();
   };
+  if (!(cfg.resume && std::filesystem::exists(run.checkpoint_path()))) {
+    run.write_config(config_json);
+    save(0);  // the first checkpoint comes before the first progress row
+  }
   ProgressBar bar("pretrain gpt", cfg.updates, !cfg.quiet);
   double window = 0.0;
   std::int64_t in_window = 0;
@@ -220,6 +226,9 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   require(cfg.schedule == "paper" || cfg.schedule == "linear", kWhere, "schedule", cfg.schedule,
           "paper or linear");
   cfg.opt.validate(kWhere);
+  if (!cfg.stream) require_regular_file(kWhere, "--data", cfg.data);
+  require_regular_file(kWhere, "--bpe-vocab", cfg.bpe_vocab);
+  require_regular_file(kWhere, "--bpe-merges", cfg.bpe_merges);
   const bool bpe = !cfg.bpe_vocab.empty() || !cfg.bpe_merges.empty();
   if (bpe) {
     require(!cfg.bpe_vocab.empty() && !cfg.bpe_merges.empty(), kWhere, "BPE files",

@@ -101,10 +101,27 @@ template <class Model>
 DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data,
                     AnyEnv& env, double target, double rtg_scale, DtTrainConfig tc, JsonObject j) {
   RunDir run(cfg.out, cfg.resume);
+  run.check_not_inputs("run_train_dt", {{"--dataset", cfg.dataset}, {"--init", cfg.init}});
   AdamW<float> opt = make_dt_optimizer(model, tc);
   DtTrainer<Model> trainer(model, opt, tc);
   std::int64_t start = 0;
   double seconds0 = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  auto save = [&](std::int64_t done) {
+    CheckpointWriter w(run.checkpoint_path().string());
+    w.add_module("model", model);
+    w.add_optimizer("optimizer", opt);
+    w.add_rng("dropout_rng", trainer.dropout_rng());
+    w.set_counter("update", done);
+    w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
+    w.set_attr("config", j.dump());
+    w.set_attr("data_fraction", shortest_decimal(cfg.data_fraction));
+    w.set_attr("fraction_mode", fraction_mode_name(cfg.fraction_mode));
+    w.commit();
+  };
   if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
     CheckpointReader r(run.checkpoint_path().string());
     // Resuming must train on the same data (checkpoints without the attributes used it all).
@@ -117,16 +134,14 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
     r.load_module("model", model);
     r.load_optimizer("optimizer", opt);
     r.load_rng("dropout_rng", trainer.dropout_rng());
-    start = r.counter("update");
-    if (r.has_counter("milliseconds")) seconds0 = static_cast<double>(r.counter("milliseconds")) / 1000.0;
+    start = r.counter("update", 0, kMaxCheckpointUpdates);
+    if (r.has_counter("milliseconds"))
+      seconds0 = static_cast<double>(r.counter("milliseconds", 0, kMaxCheckpointUpdates)) / 1000.0;
     run.truncate_after(start);
   } else {
     run.write_config(j);
+    save(0);  // the first checkpoint comes before the first progress row
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
   const std::string env_name = env.info().name;
   ProgressBar bar("train dt", cfg.updates, !cfg.quiet);
   double window = 0;
@@ -151,16 +166,7 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
       run.append(row);
       window = 0;
       in_window = 0;
-      CheckpointWriter w(run.checkpoint_path().string());
-      w.add_module("model", model);
-      w.add_optimizer("optimizer", opt);
-      w.add_rng("dropout_rng", trainer.dropout_rng());
-      w.set_counter("update", done);
-      w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
-      w.set_attr("config", j.dump());
-      w.set_attr("data_fraction", shortest_decimal(cfg.data_fraction));
-      w.set_attr("fraction_mode", fraction_mode_name(cfg.fraction_mode));
-      w.commit();
+      save(done);
       last = "score " + std::to_string(score);
     }
     bar.update(done, last);
