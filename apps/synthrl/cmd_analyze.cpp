@@ -384,15 +384,15 @@ void plot(const Analysis& r, const std::filesystem::path& out) {
       if (!std::isnan(v)) lowest = std::min(lowest, v);
   std::ostringstream gp;
   gp << term << "set termoption noenhanced\n"
-     << "set output '" << app::gnuplot_temp_output(out).string() << "'\n"
+     << "set output " << app::gnuplot_quote(app::gnuplot_temp_output(out).string()) << "\n"
      << "set datafile missing '-'\n"
      << "set style data histograms\nset style histogram clustered gap 1\n"
      << "set style fill solid 0.8 border -1\nset boxwidth 0.9\n"
      << "set yrange [" << (lowest < 0 ? "-1" : "0") << ":1.05]\n"
      << "set grid ytics\nset key outside top center horizontal\nset xtics rotate by -40 scale 0\n"
      << "set ylabel 'cosine similarity (before vs after)'\n"
-     << "plot '" << (dir / "analysis.dat").string()
-     << "' using 2:xtic(1) title 'weights', '' using 3 title 'features'\n";
+     << "plot " << app::gnuplot_quote((dir / "analysis.dat").string())
+     << " using 2:xtic(1) title 'weights', '' using 3 title 'features'\n";
   app::run_gnuplot(gp.str(), dir / "analysis.gp", out, "analyze");
 }
 #endif

@@ -6,6 +6,7 @@
 #include "command.hpp"
 #include "synthrl/data/collect.hpp"
 #include "synthrl/env/registry.hpp"
+#include "synthrl/io/paths.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
 #include "synthrl/data/d4rl.hpp"
 #endif
@@ -36,6 +37,8 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
 #ifndef SYNTHRL_HAVE_HDF5
   fail<InvalidArgument>("synthrl collect", "this build has no HDF5 support");
 #else
+  check_outputs_not_inputs("synthrl collect", {{"--save-policy", a.save_policy}},
+                           {{"--out", a.out}});
   const auto t0 = std::chrono::steady_clock::now();
   CollectConfig cfg;
   cfg.kind = parse_dataset_kind(a.kind);
@@ -64,16 +67,14 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
       NdArray::from(std::vector<std::int32_t>{a.legacy_mass ? 1 : 0}, {});
   d.extras()["metadata/synthrl/seed"] =
       NdArray::from(std::vector<std::int64_t>{static_cast<std::int64_t>(a.seed)}, {});
-  write_d4rl(a.out, d);
   const LinearPolicy* behaviour = rep.expert_policy   ? &*rep.expert_policy
                                   : rep.medium_policy ? &*rep.medium_policy
                                                       : nullptr;
-  if (!a.save_policy.empty()) {
-    if (!behaviour)
-      fail<InvalidArgument>("--save-policy", "policy", rep.kind + " data of " + name,
-                            "an ARS-collected kind on a locomotion task");
-    save_linear_policy(a.save_policy, *behaviour, name);
-  }
+  if (!a.save_policy.empty() && !behaviour)  // refused before anything is written
+    fail<InvalidArgument>("--save-policy", "policy", rep.kind + " data of " + name,
+                          "an ARS-collected kind on a locomotion task");
+  write_d4rl(a.out, d);
+  if (!a.save_policy.empty()) save_linear_policy(a.save_policy, *behaviour, name);
   const auto num = [](double v) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
   };

@@ -9,6 +9,8 @@
 #include <filesystem>
 
 #include "synthrl/data/format.hpp"
+#include "synthrl/data/minari.hpp"
+#include "synthrl/io/paths.hpp"
 #endif
 
 namespace {
@@ -101,6 +103,22 @@ void convert(const std::string& in, const std::string& out, const std::string& t
   if (target == synthrl::DataFormat::D4rl && ext != ".h5" && ext != ".hdf5")
     throw synthrl::InvalidArgument("dataset convert: OUT for the D4RL layout (got '" + out +
                                    "', expected a .h5 or .hdf5 file)");
+  // Nothing may be written over the input (also through links): OUT and the files it holds.
+  namespace fs = std::filesystem;
+  std::vector<synthrl::NamedPath> outputs = {{"OUT", out}};
+  const bool out_is_file = ext == ".h5" || ext == ".hdf5";
+  if (target == synthrl::DataFormat::Minari) {
+    const fs::path data = out_is_file ? fs::path(out).parent_path() : fs::path(out) / "data";
+    if (!out_is_file) outputs.push_back({"OUT", data / "main_data.hdf5"});
+    outputs.push_back({"OUT", data / "metadata.json"});
+  }
+  std::vector<synthrl::NamedPath> inputs = {{"IN", in}};
+  if (from == synthrl::DataFormat::Minari) {
+    const auto paths = synthrl::MinariPaths::resolve(in);
+    inputs.push_back({"IN", paths.hdf5});
+    inputs.push_back({"IN", paths.metadata_json});
+  }
+  synthrl::check_outputs_not_inputs("dataset convert", outputs, inputs);
   const synthrl::Dataset d = synthrl::load_dataset(in);
   auto problems = d.problems();
   if (target == synthrl::DataFormat::D4rl) {

@@ -156,12 +156,15 @@ void run_tokens(const TokenOpts& o, const synthrl::app::Context& ctx) {
   if (o.scheme != "mc" && o.scheme != "iid" && o.scheme != "identity" && o.scheme != "mapping")
     bad("--scheme", "'" + o.scheme + "'", "mc, iid, identity or mapping");
   if (o.states < 1 || o.states > kI32) bad("--states", std::to_string(o.states), "in [1, 2^31-1]");
-  if (o.order < 1) bad("--order", std::to_string(o.order), ">= 1");
+  // An n-step chain keeps n tokens of context per stream: beyond 2^16 nothing is sensible, and
+  // sizes computed from n would overflow.
+  if (o.order < 1 || o.order > 65536) bad("--order", std::to_string(o.order), "in [1, 65536]");
   const double tau = parse_temperature("--temperature", o.temperature, false);
   if (o.length < 1 || o.length > kI32) bad("--length", std::to_string(o.length), "in [1, 2^31-1]");
   if (o.sequences < 1 || o.sequences > kI32)
     bad("--sequences", std::to_string(o.sequences), "in [1, 2^31-1]");
-  if (o.streams < 1) bad("--streams", std::to_string(o.streams), ">= 1");
+  if (o.streams < 1 || o.streams > kI32)
+    bad("--streams", std::to_string(o.streams), "in [1, 2^31-1]");
   if (o.batch < 1 || o.batch % o.streams != 0)
     bad("--batch", std::to_string(o.batch),
         "a positive multiple of --streams (" + std::to_string(o.streams) + ")");

@@ -36,7 +36,7 @@ using synthrl::app::find_runs;
 std::vector<synthrl::CurveRecord> learning_curves(const std::vector<std::string>& dirs) {
   std::vector<synthrl::CurveRecord> out;
   for (const auto& r : find_runs(dirs, "progress.csv")) {
-    synthrl::RunDir run(r.dir, true);
+    const auto run = synthrl::RunDir::read_only(r.dir);
     const auto& rows = run.rows();
     if (rows.empty() || !std::any_of(rows.front().values.begin(), rows.front().values.end(),
                                      [](const auto& kv) { return kv.first == "normalized_score"; }))
@@ -137,14 +137,21 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
       return;
     }
     std::vector<synthrl::RunRecord> recs;
+    std::vector<std::string> skipped;
     for (const auto& r : find_runs(o->dirs, "summary.json")) {
-      if (!r.summary.contains(o->metric) || !r.summary[o->metric].is_number()) continue;
+      if (!r.summary.contains(o->metric) || !r.summary[o->metric].is_number()) {
+        skipped.push_back(r.dir.string());
+        continue;
+      }
       const auto& v = r.summary[o->metric];
       if (o->table == "ratio")
         recs.push_back({r.dataset, r.variant, r.seed, v.get<double>(), r.data_fraction});
       else
         recs.push_back({r.dataset, r.variant_label(), r.seed, v.get<double>()});
     }
+    if (!skipped.empty() && !ctx.quiet)  // never silently: a run left out changes the table
+      std::cerr << "synthrl report: left out " << skipped.size() << " run(s) whose summary.json "
+                << "has no numeric \"" << o->metric << "\" (first: " << skipped.front() << ")\n";
     if (recs.empty())
       synthrl::fail<synthrl::DataError>(
           "synthrl report", "no finished runs (summary.json) under the given directories");
@@ -162,7 +169,6 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
     } else {
       std::cout << synthrl::ResultTable(recs).render(o->format, metric);
     }
-    (void)ctx;
   });
 }
 
@@ -170,11 +176,13 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
 using Curves =
     std::map<std::string, std::map<std::string, std::map<std::int64_t, std::vector<double>>>>;
 
-// A gnuplot single-quoted string ('' stands for a quote inside).
-std::string gnuplot_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
+using synthrl::app::gnuplot_quote;
+
+// `s` on one line (a label in a data file's comment): control characters become spaces.
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return s;
 }
 
 // `plot --iqm`: one panel, per variant the IQM over datasets x runs of the column at each update
@@ -189,7 +197,7 @@ std::size_t plot_iqm(const Curves& curves, const std::filesystem::path& out,
   for (const auto& [d, vs] : curves)
     for (const auto& [v, points] : vs) variants.insert(v);
   gp << synthrl::app::gnuplot_terminal(out, 720, 480, "synthrl plot");
-  gp << "set output '" << synthrl::app::gnuplot_temp_output(out).string() << "'\n";
+  gp << "set output " << gnuplot_quote(synthrl::app::gnuplot_temp_output(out).string()) << "\n";
   const std::string what = "IQM over " + std::to_string(curves.size()) + " datasets, " +
                            synthrl::format_percent(boot.level) + " stratified-bootstrap CI";
   gp << "set title " << gnuplot_quote(title.empty() ? what : title) << " noenhanced\n"
@@ -219,7 +227,8 @@ std::size_t plot_iqm(const Curves& curves, const std::filesystem::path& out,
     }
     if (rows.str().empty()) continue;
     const auto f = data_dir / ("iqm" + std::to_string(drawn) + ".dat");
-    std::ofstream(f) << "# update iqm ci_lower ci_upper runs (" << v << ")\n" << rows.str();
+    synthrl::write_file_atomic(
+        f.string(), "# update iqm ci_lower ci_upper runs (" + one_line(v) + ")\n" + rows.str());
     const auto lc = std::to_string(drawn + 1);
     plot += (drawn ? ", " : "") + gnuplot_quote(f.string()) + " u 1:3:4 w filledcurves lc " + lc +
             " notitle, '' u 1:2 w linespoints lw 2 pt 7 ps 0.5 lc " + lc + " title " +
@@ -231,6 +240,64 @@ std::size_t plot_iqm(const Curves& curves, const std::filesystem::path& out,
                                       "no variant has runs on every dataset at a common update");
   gp << "plot " << plot << "\nset output\n";
   return drawn;
+}
+
+// Writes the data files and the script of `plot` into `data_dir` and runs gnuplot; returns the
+// JSON result.
+template <class Opts>
+nlohmann::json draw_plot(const Opts& o, const Curves& curves, const std::filesystem::path& out,
+                         const std::filesystem::path& data_dir) {
+  namespace fs = std::filesystem;
+  std::ostringstream gp;
+  if (o.iqm) {
+    synthrl::BootstrapOptions boot;
+    boot.resamples = o.resamples;
+    boot.seed = o.seed;
+    const std::size_t drawn = plot_iqm(curves, out, data_dir, o.column, o.title, boot, gp);
+    const fs::path script = data_dir / "plot.gp";
+    synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
+    return {{"plot", out.string()},
+            {"panels", 1},
+            {"curves", drawn},
+            {"datasets", curves.size()},
+            {"script", script.string()}};
+  }
+  const std::size_t panels = curves.size();
+  const std::size_t cols = panels < 3 ? panels : 3, rows = (panels + cols - 1) / cols;
+  gp << synthrl::app::gnuplot_terminal(out, 480 * static_cast<int>(cols),
+                                       360 * static_cast<int>(rows), "synthrl plot");
+  gp << "set output " << gnuplot_quote(synthrl::app::gnuplot_temp_output(out).string()) << "\n";
+  gp << "set multiplot layout " << rows << "," << cols
+     << (o.title.empty() ? "" : " title " + gnuplot_quote(o.title) + " noenhanced") << "\n";
+  gp << "set xlabel 'updates'\nset ylabel " << gnuplot_quote(o.column)
+     << " noenhanced\nset key top left\nset grid\n"
+     << "set style fill transparent solid 0.2 noborder\n";
+  int file_id = 0;
+  for (const auto& [dataset, variants] : curves) {
+    gp << "set title " << gnuplot_quote(dataset) << " noenhanced\nplot ";
+    int k = 0;
+    for (const auto& [variant, points] : variants) {
+      const fs::path f = data_dir / ("curve" + std::to_string(file_id++) + ".dat");
+      std::ostringstream df;
+      df.precision(6);
+      df << "# update mean std seeds (" << one_line(dataset) << ", " << one_line(variant) << ")\n";
+      for (const auto& [u, vals] : points) {
+        const auto c = synthrl::aggregate(vals);
+        df << u << " " << c.mean << " " << c.std << " " << c.n << "\n";
+      }
+      synthrl::write_file_atomic(f.string(), df.str());
+      gp << (k ? ", " : "") << gnuplot_quote(f.string())
+         << " u 1:($2-$3):($2+$3) w filledcurves lc " << k + 1
+         << " notitle, '' u 1:2 w linespoints lw 2 pt 7 ps 0.5 lc " << k + 1 << " title "
+         << gnuplot_quote(variant) << " noenhanced";
+      ++k;
+    }
+    gp << "\n";
+  }
+  gp << "unset multiplot\nset output\n";
+  const fs::path script = data_dir / "plot.gp";
+  synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
+  return {{"plot", out.string()}, {"panels", panels}, {"script", script.string()}};
 }
 
 void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
@@ -261,7 +328,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     // curves[dataset][variant][update] -> values over seeds
     Curves curves;
     for (const auto& r : find_runs(o->dirs, "progress.csv")) {
-      synthrl::RunDir run(r.dir, true);
+      const auto run = synthrl::RunDir::read_only(r.dir);
       // Runs without the column (e.g. pre-training runs, which log losses only) are not curves.
       const auto& rows = run.rows();
       const bool has = !rows.empty() && std::any_of(rows.front().values.begin(), rows.front().values.end(),
@@ -274,54 +341,16 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
       synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv with column \"" + o->column + "\" under the given directories");
     const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
     const fs::path data_dir = dir / (out.stem().string() + "_data");
-    fs::create_directories(data_dir);
-    std::ostringstream gp;
-    if (o->iqm) {
-      synthrl::BootstrapOptions boot;
-      boot.resamples = o->resamples;
-      boot.seed = o->seed;
-      const std::size_t drawn = plot_iqm(curves, out, data_dir, o->column, o->title, boot, gp);
-      const fs::path script = data_dir / "plot.gp";
-      synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
-      ctx.emit({{"plot", out.string()},
-                {"panels", 1},
-                {"curves", drawn},
-                {"datasets", curves.size()},
-                {"script", script.string()}});
-      return;
+    // A failed plot leaves nothing behind: no image, and no data folder it created.
+    const bool new_data_dir = !fs::exists(data_dir);
+    try {
+      fs::create_directories(data_dir);
+      ctx.emit(draw_plot(*o, curves, out, data_dir));
+    } catch (...) {
+      std::error_code ec;
+      if (new_data_dir) fs::remove_all(data_dir, ec);
+      throw;
     }
-    const std::size_t panels = curves.size();
-    const std::size_t cols = panels < 3 ? panels : 3, rows = (panels + cols - 1) / cols;
-    gp << synthrl::app::gnuplot_terminal(out, 480 * static_cast<int>(cols), 360 * static_cast<int>(rows),
-                                         "synthrl plot");
-    gp << "set output '" << synthrl::app::gnuplot_temp_output(out).string() << "'\n";
-    gp << "set multiplot layout " << rows << "," << cols
-       << (o->title.empty() ? "" : " title '" + o->title + "'") << "\n";
-    gp << "set xlabel 'updates'\nset ylabel '" << o->column << "' noenhanced\nset key top left\nset grid\n"
-       << "set style fill transparent solid 0.2 noborder\n";
-    int file_id = 0;
-    for (const auto& [dataset, variants] : curves) {
-      gp << "set title '" << dataset << "' noenhanced\nplot ";
-      int k = 0;
-      for (const auto& [variant, points] : variants) {
-        const fs::path f = data_dir / ("curve" + std::to_string(file_id++) + ".dat");
-        std::ofstream df(f);
-        df << "# update mean std seeds (" << dataset << ", " << variant << ")\n";
-        for (const auto& [u, vals] : points) {
-          const auto c = synthrl::aggregate(vals);
-          df << u << " " << c.mean << " " << c.std << " " << c.n << "\n";
-        }
-        gp << (k ? ", " : "") << "'" << f.string() << "' u 1:($2-$3):($2+$3) w filledcurves lc " << k + 1
-           << " notitle, '' u 1:2 w linespoints lw 2 pt 7 ps 0.5 lc " << k + 1 << " title '" << variant
-           << "' noenhanced";
-        ++k;
-      }
-      gp << "\n";
-    }
-    gp << "unset multiplot\nset output\n";
-    const fs::path script = data_dir / "plot.gp";
-    synthrl::app::run_gnuplot(gp.str(), script, out, "synthrl plot");
-    ctx.emit({{"plot", out.string()}, {"panels", panels}, {"script", script.string()}});
   });
 }
 

@@ -10,11 +10,13 @@
 #include <chrono>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <thread>
 
 #include "command.hpp"
 #include "process.hpp"
 #include "sweep.hpp"
+#include "synthrl/io/paths.hpp"
 #include "synthrl/io/progress.hpp"
 #include "synthrl/io/run_dir.hpp"
 
@@ -77,23 +79,88 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+/// True when every character of `s` is a letter, a digit or one of `extra`, and s is non-empty.
+bool only(const std::string& s, const std::string& extra) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [&](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || extra.find(c) != std::string::npos;
+  });
+}
+
+/// The "slurm" object of a sweep file, checked field by field: what goes into an #SBATCH line
+/// is never more than a word of a safe alphabet (an #SBATCH line is read by sbatch, and a
+/// newline would start a shell command).
+struct SlurmFields {
+  std::string mem = "8G", time = "72:00:00", partition, account, max_parallel;
+  int cpus = 0;
+};
+
+SlurmFields slurm_fields(const nlohmann::json& s, int threads) {
+  const char* where = "synthrl sweep";
+  if (!s.is_object())
+    synthrl::fail<synthrl::InvalidArgument>(where, "slurm", s.dump(), "a JSON object");
+  SlurmFields f;
+  f.cpus = threads > 0 ? threads : 1;
+  auto text = [&](const char* key, const std::string& extra, const char* expected,
+                  std::string& out) {
+    if (!s.contains(key)) return;
+    const auto& v = s[key];
+    if (!v.is_string() || !only(v.get<std::string>(), extra) || v.get<std::string>().size() > 64)
+      synthrl::fail<synthrl::InvalidArgument>(where, std::string("slurm.") + key, v.dump(),
+                                              expected);
+    out = v.get<std::string>();
+  };
+  auto count = [&](const char* key, std::int64_t hi) -> std::int64_t {
+    const auto& v = s[key];
+    if (!v.is_number_integer() || v.get<std::int64_t>() < 1 || v.get<std::int64_t>() > hi)
+      synthrl::fail<synthrl::InvalidArgument>(where, std::string("slurm.") + key, v.dump(),
+                                              "an integer in [1, " + std::to_string(hi) + "]");
+    return v.get<std::int64_t>();
+  };
+  for (const auto& [k, v] : s.items())
+    if (k != "mem" && k != "time" && k != "partition" && k != "account" && k != "cpus" &&
+        k != "max_parallel")
+      synthrl::fail<synthrl::InvalidArgument>(
+          where, "slurm key", "'" + k + "'", "mem, time, partition, account, cpus or max_parallel");
+  text("mem", "", "a size like 8G or 500M", f.mem);
+  if (!std::regex_match(f.mem, std::regex("[0-9]+[KMGT]?")))
+    synthrl::fail<synthrl::InvalidArgument>(where, "slurm.mem", "'" + f.mem + "'",
+                                            "a size like 8G or 500M");
+  text("time", ":-", "a time like 72:00:00 or 2-00:00:00", f.time);
+  if (!std::regex_match(f.time, std::regex("([0-9]+-)?[0-9]+(:[0-9]+){0,2}")))
+    synthrl::fail<synthrl::InvalidArgument>(where, "slurm.time", "'" + f.time + "'",
+                                            "a time like 72:00:00 or 2-00:00:00");
+  text("partition", "_.-,", "partition names (letters, digits, '_', '.', '-', ',')", f.partition);
+  text("account", "_.-", "an account name (letters, digits, '_', '.', '-')", f.account);
+  if (s.contains("cpus")) f.cpus = static_cast<int>(count("cpus", 4096));
+  if (s.contains("max_parallel")) f.max_parallel = std::to_string(count("max_parallel", 1000000));
+  return f;
+}
+
 std::string slurm_script(const SweepPlan& p, const fs::path& sweep_file, int threads) {
-  const auto& s = p.slurm;
-  const int cpus = s.value("cpus", threads > 0 ? threads : 1);
+  const SlurmFields s = slurm_fields(p.slurm, threads);
   std::string t = "#!/bin/bash\n";
-  t += "# Slurm job array for the synthrl sweep '" + p.name + "': one array task per cell (" +
-       std::to_string(p.cells.size()) + " cells).\n# Submit with: sbatch " + "<this file>\n";
+  t += "# Slurm job array for the synthrl sweep '" + safe_label(p.name) +
+       "': one array task per cell (" + std::to_string(p.cells.size()) +
+       " cells).\n# Submit with: sbatch " + "<this file>\n";
   t += "#SBATCH --job-name=" + safe_label(p.name) + "\n";
   std::string array = "0-" + std::to_string(p.cells.size() - 1);
-  if (s.contains("max_parallel")) array += "%" + s["max_parallel"].dump();
+  if (!s.max_parallel.empty()) array += "%" + s.max_parallel;
   t += "#SBATCH --array=" + array + "\n";
-  t += "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=" + std::to_string(cpus) + "\n";
-  t += "#SBATCH --mem=" + s.value("mem", std::string("8G")) + "\n";
-  t += "#SBATCH --time=" + s.value("time", std::string("72:00:00")) + "\n";
-  if (s.contains("partition")) t += "#SBATCH --partition=" + s["partition"].get<std::string>() + "\n";
-  if (s.contains("account")) t += "#SBATCH --account=" + s["account"].get<std::string>() + "\n";
-  t += "#SBATCH --output=" + (p.base / p.out / "slurm" / "%A_%a.log").lexically_normal().string() + "\n";
+  t += "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=" + std::to_string(s.cpus) + "\n";
+  t += "#SBATCH --mem=" + s.mem + "\n";
+  t += "#SBATCH --time=" + s.time + "\n";
+  if (!s.partition.empty()) t += "#SBATCH --partition=" + s.partition + "\n";
+  if (!s.account.empty()) t += "#SBATCH --account=" + s.account + "\n";
+  // The task logs: an #SBATCH line for a path of plain characters; any other path (spaces,
+  // quotes, '$') is opened by the script itself, shell-quoted.
+  const fs::path logs = (p.base / p.out / "slurm").lexically_normal();
+  const bool plain = only(logs.string(), "/_.+,-");
+  t += "#SBATCH --output=" + (plain ? (logs / "%A_%a.log").string() : std::string("/dev/null")) +
+       "\n";
   t += "set -euo pipefail\n";
+  if (!plain)
+    t += "exec >>" + shell_quote((logs / "").string()) +
+         "\"${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}.log\" 2>&1\n";
   t += "cd -- " + shell_quote(p.base.string()) + "\n";
   t += "exec " + shell_quote(self_exe()) + " --quiet sweep " + shell_quote(sweep_file.string()) +
        (p.out.is_absolute() ? " --out " + shell_quote(p.out.string()) : std::string()) +
@@ -140,8 +207,16 @@ void setup(CLI::App& parent, Context& ctx) {
       return;
     }
     if (!o->slurm.empty()) {
+      // The script must not replace what the sweep reads: its file and the datasets.
+      std::vector<synthrl::NamedPath> inputs = {{"SWEEP.json", sweep_file}};
+      for (const auto& c : plan.cells)
+        for (std::size_t k = 0; k + 1 < c.train.args.size(); ++k)
+          if (c.train.args[k] == "--dataset")
+            inputs.push_back({"dataset file", c.train.args[k + 1]});
+      synthrl::check_outputs_not_inputs("synthrl sweep", {{"--slurm", slurm_out}}, inputs);
+      const std::string script = slurm_script(plan, sweep_file, o->threads);  // fields checked
       fs::create_directories(plan.out / "slurm");  // Slurm does not create --output directories
-      synthrl::write_file_atomic(slurm_out, slurm_script(plan, sweep_file, o->threads));
+      synthrl::write_file_atomic(slurm_out, script);
       fs::permissions(slurm_out, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
       ctx.emit({{"slurm", slurm_out}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
       return;

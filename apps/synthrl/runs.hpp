@@ -33,13 +33,28 @@ struct RunInfo {
   }
 };
 
+/// The message of a JSON library exception without its "[json.exception...] " prefix.
+inline std::string json_error_text(const std::exception& e) {
+  std::string m = e.what();
+  if (m.rfind("[json.exception.", 0) == 0 && m.find("] ") != std::string::npos)
+    m = m.substr(m.find("] ") + 2);
+  return m;
+}
+
 inline nlohmann::json read_json_file(const std::filesystem::path& p) {
+  // A FIFO would block and /dev/zero would never end: only regular files of sane size.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec))
+    fail<InvalidArgument>("read_json_file", "file", p.string(), "an existing regular file");
+  if (std::filesystem::file_size(p, ec) > (std::uintmax_t{64} << 20))
+    fail<DataError>("read_json_file", "size of " + p.string(), std::filesystem::file_size(p, ec),
+                    "<= 64 MiB of JSON");
   std::ifstream in(p);
   if (!in) fail<IoError>("read_json_file", "cannot open " + p.string());
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    fail<DataError>("read_json_file", p.string() + " is not valid JSON: " + e.what());
+    fail<DataError>("read_json_file", p.string() + " is not valid JSON: " + json_error_text(e));
   }
 }
 

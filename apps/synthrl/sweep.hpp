@@ -115,7 +115,9 @@ inline void append_flags(std::vector<std::string>& args, const nlohmann::json& f
   }
 }
 
-/// Path-safe label: letters, digits, '-', '_', '+', '.'; anything else becomes '_'.
+/// Path-safe label: letters, digits, '-', '_', '+', '.'; anything else becomes '_'. For job
+/// names only: cell directories use names checked by check_cell_name instead, which cannot
+/// collide.
 inline std::string safe_label(const std::string& s) {
   std::string o = s;
   for (char& c : o)
@@ -123,7 +125,23 @@ inline std::string safe_label(const std::string& s) {
   return o;
 }
 
-inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::string& out_override = {}) {
+/// A dataset or variant name is one directory level of the cells: 1 to 100 of letters, digits,
+/// '-', '_', '+', '.', not starting with '.' (so never "." or ".."), and not "_pretrain" (the
+/// shared pre-training folder). InvalidArgument otherwise.
+inline void check_cell_name(const std::string& what, const std::string& name) {
+  const bool alphabet = std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' ||
+           c == '.';
+  });
+  if (name.empty() || name.size() > 100 || !alphabet || name.front() == '.' || name == "_pretrain")
+    fail<InvalidArgument>("synthrl sweep", what, "'" + name + "'",
+                          "1 to 100 of letters, digits, '-', '_', '+', '.', not starting with '.' "
+                          "and not '_pretrain'");
+}
+
+namespace detail {
+inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
+                                 const std::string& out_override) {
   const nlohmann::json j = read_json_file(sweep_file);
   const char* where = "synthrl sweep";
   auto need = [&](const char* key) -> const nlohmann::json& {
@@ -175,7 +193,12 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
       if (!s.is_number_integer()) fail<InvalidArgument>(where, "seed", s.dump(), "an integer");
       grid.emplace_back(f, s.get<std::int64_t>());
     }
+  for (std::size_t a = 0; a < grid.size(); ++a)
+    for (std::size_t b = 0; b < a; ++b)
+      if (grid[a] == grid[b])
+        fail<InvalidArgument>(where, "seeds", seeds.dump(), "distinct seeds (each is a directory)");
   const std::string kind = p.algorithm == "cql" ? "transitions" : "tokens";
+  std::vector<std::string> dataset_names, variant_names;
   const std::string pre_cmd = p.algorithm == "cql" ? "cql" : "gpt";
 
   for (const auto& d : datasets) {
@@ -184,9 +207,21 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
     const std::string env = d["env"].get<std::string>();
     const std::string dname = d.value("name", std::filesystem::path(d["file"].get<std::string>()).stem().string());
     const auto file = resolve(d["file"].get<std::string>());
+    check_cell_name("dataset name", dname);
+    if (std::find(dataset_names.begin(), dataset_names.end(), dname) != dataset_names.end())
+      fail<InvalidArgument>(where, "dataset name", "'" + dname + "' twice",
+                            "distinct dataset names");
+    dataset_names.push_back(dname);
     for (const auto& v : variants) {
       if (!v.contains("name")) fail<InvalidArgument>(where, "variant entry", v.dump(), "an object with \"name\"");
       const std::string vname = v["name"].get<std::string>();
+      check_cell_name("variant name", vname);
+      if (dataset_names.size() == 1) {
+        if (std::find(variant_names.begin(), variant_names.end(), vname) != variant_names.end())
+          fail<InvalidArgument>(where, "variant name", "'" + vname + "' twice",
+                                "distinct variant names");
+        variant_names.push_back(vname);
+      }
       const bool pre = v.contains("generate") || v.contains("pretrain");
       if (pre && !(v.contains("generate") && v.contains("pretrain")))
         fail<InvalidArgument>(where, "variant " + vname, "only one of generate/pretrain", "both \"generate\" and \"pretrain\"");
@@ -198,7 +233,7 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
         c.variant = vname;
         c.seed = seed;
         c.data_fraction = frac;
-        c.dir = p.out / safe_label(dname) / safe_label(vname);
+        c.dir = p.out / dname / vname;
         if (frac != 1.0) c.dir /= "frac" + format_fraction(frac);
         c.dir /= "seed" + std::to_string(c.seed);
         c.train.args = {"--quiet", "train", p.algorithm, "--dataset", file.string(), "--env", env};
@@ -230,6 +265,33 @@ inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file, const std::
       }
     }
   }
+  return p;
+}
+}  // namespace detail
+
+/// The plan of a sweep file; InvalidArgument for a bad file (a wrong type, a bad or repeated
+/// name, a repeated seed), with the cells' directories distinct and inside `out`.
+inline SweepPlan plan_sweep(const std::filesystem::path& sweep_file,
+                            const std::string& out_override = {}) {
+  SweepPlan p;
+  try {
+    p = detail::plan_sweep_json(sweep_file, out_override);
+  } catch (const nlohmann::json::exception& e) {
+    fail<InvalidArgument>("synthrl sweep", sweep_file.string() + ": " + json_error_text(e));
+  }
+  std::vector<std::filesystem::path> dirs;
+  for (const auto& c : p.cells) {
+    const auto rel = c.dir.lexically_relative(p.out);
+    if (rel.empty() || *rel.begin() == "..")
+      fail<LogicError>("synthrl sweep", "cell directory", c.dir.string(),
+                       "inside " + p.out.string());
+    dirs.push_back(c.dir.lexically_normal());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  if (std::adjacent_find(dirs.begin(), dirs.end()) != dirs.end())
+    fail<LogicError>("synthrl sweep", "cell directory",
+                     std::adjacent_find(dirs.begin(), dirs.end())->string(),
+                     "one cell per directory");
   return p;
 }
 

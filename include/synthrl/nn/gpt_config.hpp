@@ -37,7 +37,16 @@ struct GptConfig {
       require(p >= 0.0 && p < 1.0, where, "dropout probability", p, "in [0, 1)");
     check_positive(where, "layer_norm_epsilon", layer_norm_epsilon);
     check_positive(where, "initializer_range", initializer_range);
+    // Sizes whose weights could never be allocated (or whose products would overflow) are
+    // refused here, before any allocation: at most 2^30 block parameters.
+    const long double c = static_cast<long double>(n_embd);
+    const long double per_block = 4.0L * c * c + 2.0L * c * static_cast<long double>(inner());
+    require(per_block * static_cast<long double>(n_layer) <= kMaxParameters, where,
+            "transformer parameters (n_layer x (4 n_embd^2 + 2 n_embd n_inner))",
+            static_cast<double>(per_block * static_cast<long double>(n_layer)), "<= 2^30");
   }
+  /// Largest parameter count of a model the library builds (4 GiB of float32 weights).
+  static constexpr long double kMaxParameters = 1073741824.0L;
 };
 
 }  // namespace synthrl

@@ -50,6 +50,10 @@ struct GptLmConfig {
     require(positions >= 1, where, "positions", positions, ">= 1");
     gpt.validate(where);
     require(embd_pdrop >= 0 && embd_pdrop < 1, where, "embd_pdrop", embd_pdrop, "in [0, 1)");
+    const long double embeddings = (static_cast<long double>(vocab) + positions) * gpt.n_embd;
+    require(embeddings <= GptConfig::kMaxParameters, where,
+            "embedding parameters ((vocab + positions) x n_embd)", static_cast<double>(embeddings),
+            "<= 2^30");
   }
 };
 
