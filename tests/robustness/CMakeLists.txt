@@ -1,0 +1,14 @@
+# The robustness suite (tests/robustness/robustness.py): corrupt-file corpus, bad flag values of
+# every command, kill/resume, disk full on a small tmpfs, command injection and path safety.
+# Needs the program and Debian's /usr/bin/python3 with h5py and numpy. The sanitizer build runs
+# the same cases, fewer of them (--quick).
+if(SYNTHRL_BUILD_APPS AND TARGET synthrl::hdf5 AND EXISTS /usr/bin/python3)
+  if(SYNTHRL_SANITIZE)
+    set(_quick --quick)
+  endif()
+  add_test(NAME robustness.suite
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/robustness.py ${_quick}
+                   $<TARGET_FILE:synthrl_app>)
+  set_tests_properties(robustness.suite PROPERTIES LABELS "robustness;app;python"
+                       RUN_SERIAL TRUE TIMEOUT 1200)
+endif()
