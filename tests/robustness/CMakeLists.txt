@@ -1,7 +1,8 @@
 # The robustness suite (tests/robustness/robustness.py): corrupt-file corpus, bad flag values of
 # every command, kill/resume, disk full on a small tmpfs, command injection and path safety.
 # Needs the program and Debian's /usr/bin/python3 with h5py and numpy. The sanitizer build runs
-# the same cases, fewer of them (--quick).
+# the same cases, fewer of them (--quick). fuzz.sh fuzzes the text readers with clang's
+# libFuzzer (skipped where clang++ cannot build it); it is itself a sanitizer build.
 if(SYNTHRL_BUILD_APPS AND TARGET synthrl::hdf5 AND EXISTS /usr/bin/python3)
   if(SYNTHRL_SANITIZE)
     set(_quick --quick)
@@ -11,4 +12,8 @@ if(SYNTHRL_BUILD_APPS AND TARGET synthrl::hdf5 AND EXISTS /usr/bin/python3)
                    $<TARGET_FILE:synthrl_app>)
   set_tests_properties(robustness.suite PROPERTIES LABELS "robustness;app;python"
                        RUN_SERIAL TRUE TIMEOUT 1200)
+endif()
+if(NOT SYNTHRL_SANITIZE AND TARGET synthrl::hdf5)
+  add_test(NAME robustness.fuzz COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz.sh 45)
+  set_tests_properties(robustness.fuzz PROPERTIES LABELS "robustness" TIMEOUT 600)
 endif()
