@@ -779,6 +779,24 @@ def safety(s, base):
         before = digest(path)
         s.case("same file/" + name, args, (2,), [d])
         s.expect("same file/%s/intact" % name, digest(path) == before, "the input was changed")
+    # Overflows: refused with the flag and the true value in the message.
+    with open(d + "/big.csv", "w") as f:
+        f.write("trajectory,step,state,action,next_state\n0,0,2147483647,0,1\n0,1,1,0,0\n")
+    for name, args, want in [
+            ("state id", ["pretrain", "cql", "--data", d + "/big.csv", "--obs-dim", "2",
+                          "--act-dim", "1", "--updates", "1", "--out", d + "/o1"], "got 2147483648"),
+            ("cql-n-actions", cql_args(base + "/d4rl.h5", d + "/o2", 2,
+                                       ["--cql-n-actions", "9223372036854775807"]),
+             "--cql-n-actions"),
+            ("order", ["generate", "tokens", "--scheme", "mc", "--states", "5", "--order",
+                       "9223372036854775807", "--length", "4", "--sequences", "8",
+                       "--out", d + "/o.csv"], "--order (got 9223372036854775807"),
+            ("updates", ["pretrain", "gpt", "--data", base + "/tok.csv", "--updates",
+                         "99999999999999999999", "--out", d + "/o3"], "--updates"),
+            ("seed -1", ["generate", "tokens", "--scheme", "iid", "--states", "5", "--length", "4",
+                         "--sequences", "8", "--seed", "-1", "--out", d + "/o.csv"], "--seed")]:
+        rc, _, err = s.case("overflow/" + name, args, (2,), [d])
+        s.expect("overflow/%s/message" % name, want in err, "message: " + err.strip())
     # Sweep names that escape `out` or collide: refused before any cell runs.
     for name, edit in [
             ("dataset ..", lambda j: j["datasets"][0].update(name="..")),
