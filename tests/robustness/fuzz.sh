@@ -32,5 +32,6 @@ printf '\003trajectory,step,state,action,next_state\n0,0,1,2,3\n0,1,3,1,0\n' > "
 cd "$work" && ./fuzz_readers -max_total_time="$seconds" -rss_limit_mb=2048 -max_len=8192 \
   -print_final_stats=1 corpus 2>&1 | tail -25
 status=${PIPESTATUS[0]}
-[ "$status" -eq 0 ] && echo "fuzz: no finding in ${seconds} s" || echo "fuzz: FINDING (exit $status)"
+if [ "$status" -eq 0 ]; then echo "fuzz: no finding in ${seconds} s"
+else echo "fuzz: FINDING (exit $status)"; fi
 exit "$status"

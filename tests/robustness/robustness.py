@@ -784,7 +784,8 @@ def safety(s, base):
         f.write("trajectory,step,state,action,next_state\n0,0,2147483647,0,1\n0,1,1,0,0\n")
     for name, args, want in [
             ("state id", ["pretrain", "cql", "--data", d + "/big.csv", "--obs-dim", "2",
-                          "--act-dim", "1", "--updates", "1", "--out", d + "/o1"], "got 2147483648"),
+                          "--act-dim", "1", "--updates", "1", "--out", d + "/o1"],
+             "got 2147483648"),
             ("cql-n-actions", cql_args(base + "/d4rl.h5", d + "/o2", 2,
                                        ["--cql-n-actions", "9223372036854775807"]),
              "--cql-n-actions"),
