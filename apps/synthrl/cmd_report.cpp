@@ -327,16 +327,30 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
     (void)synthrl::app::gnuplot_terminal(out, 1, 1, "synthrl plot");  // reject bad extensions first
     // curves[dataset][variant][update] -> values over seeds
     Curves curves;
+    std::size_t without = 0, with_nan = 0;
+    std::string first_nan;
     for (const auto& r : find_runs(o->dirs, "progress.csv")) {
       const auto run = synthrl::RunDir::read_only(r.dir);
       // Runs without the column (e.g. pre-training runs, which log losses only) are not curves.
       const auto& rows = run.rows();
       const bool has = !rows.empty() && std::any_of(rows.front().values.begin(), rows.front().values.end(),
                                                     [&](const auto& kv) { return kv.first == o->column; });
-      if (!has) continue;
-      for (const auto& row : rows)
-        curves[r.dataset][r.variant_label()][row.update].push_back(synthrl::RunDir::value(row, o->column));
+      if (!has) {
+        ++without;
+        continue;
+      }
+      bool nan = false;
+      for (const auto& row : rows) {
+        const double v = synthrl::RunDir::value(row, o->column);
+        nan = nan || std::isnan(v);
+        curves[r.dataset][r.variant_label()][row.update].push_back(v);
+      }
+      if (nan && with_nan++ == 0) first_nan = r.dir.string();
     }
+    if (!ctx.quiet && (without || with_nan))  // never silently: say what the figure lacks
+      std::cerr << "synthrl plot: " << without << " run(s) without rows or column \"" << o->column
+                << "\" left out; " << with_nan << " run(s) with NaN values"
+                << (with_nan ? " (first: " + first_nan + ")" : std::string()) << "\n";
     if (curves.empty())
       synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv with column \"" + o->column + "\" under the given directories");
     const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();

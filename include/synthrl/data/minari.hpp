@@ -273,7 +273,13 @@ inline Dataset read_minari(const std::string& path) {
     std::ifstream is(paths.metadata_json, std::ios::binary);
     std::stringstream ss;
     ss << is.rdbuf();
-    a.extras.emplace("metadata/minari_json", NdArray::string(ss.str()));
+    // Kept verbatim, but never silently when it cannot be a JSON object.
+    const std::string text = ss.str();
+    const auto first = text.find_first_not_of(" \t\r\n");
+    const auto last = text.find_last_not_of(" \t\r\n");
+    if (first == std::string::npos || text[first] != '{' || text[last] != '}')
+      notes.push_back("metadata.json beside " + paths.hdf5 + " is not a JSON object");
+    a.extras.emplace("metadata/minari_json", NdArray::string(text));
   } else {
     notes.push_back("no metadata.json beside " + paths.hdf5);
   }
