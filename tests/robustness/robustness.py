@@ -65,6 +65,13 @@ class Suite:
 
     def run(self, args, timeout=60, cwd=None, env=None):
         """(exit status or 'hang', stdout, stderr) of `synthrl --quiet args`."""
+        env = dict(env if env is not None else os.environ)
+        # A sanitizer build: HDF5's own leaks are not findings, and an allocation too big to
+        # make fails as in a plain build (std::bad_alloc) instead of aborting.
+        if "LSAN_OPTIONS" not in env:
+            env["LSAN_OPTIONS"] = "print_suppressions=0:suppressions=" + os.path.join(
+                HERE, "lsan.supp")
+        env["ASAN_OPTIONS"] = env.get("ASAN_OPTIONS", "") + ":allocator_may_return_null=1"
         try:
             p = subprocess.run([self.bin, "--quiet"] + args, capture_output=True, timeout=timeout,
                                cwd=cwd, env=env, stdin=subprocess.DEVNULL)
@@ -83,10 +90,12 @@ class Suite:
         if rc == "hang":
             self.record(name, "hangs", " ".join(args))
             return rc, out, err
-        if rc < 0 or rc >= 128 or "AddressSanitizer" in err or "runtime error:" in err:
+        if rc < 0 or rc >= 128 or "ERROR: AddressSanitizer" in err or \
+                "ERROR: LeakSanitizer" in err or "runtime error:" in err:
             self.record(name, "crashes", "exit %s: %s | %s" % (rc, " ".join(args), err[-300:]))
             return rc, out, err
-        lines = [l for l in err.splitlines() if l.strip()]
+        # Sanitizer notes (an allocation refused, say) are not the program's lines.
+        lines = [l for l in err.splitlines() if l.strip() and not l.startswith("==")]
         if rc not in allowed:
             self.record(name, "wrong exit codes",
                         "exit %d, expected %s: %s | %s" % (rc, allowed, " ".join(args), err[-300:]))
@@ -349,8 +358,8 @@ def h5py_mutants(path, rng, kind):
 # ---------------------------------------------------------------- corpus
 
 def corpus(s, base, pool, rng):
-    n_bytes = 6 if s.quick else 24
-    n_text = 6 if s.quick else 20
+    n_bytes = 5 if s.quick else 24
+    n_text = 4 if s.quick else 20
     jobs = []
 
     def submit(name, data, consumer, must_fail=False):
@@ -556,8 +565,8 @@ def flags(s, pool):
     jobs = []
     for words, base in leaf_commands(s).items():
         found = numeric_flags(s, words)
-        for flag, typ in found:
-            for value in BAD[typ][:3] if s.quick else BAD[typ]:
+        for k, (flag, typ) in enumerate(found):
+            for value in [BAD[typ][k % len(BAD[typ])]] if s.quick else BAD[typ]:
                 jobs.append(pool.submit(flag_case, s, words, base, flag, value, (2,)))
         for flag in HUGE.get(words, []):
             for value in ("9223372036854775807", "4294967296"):

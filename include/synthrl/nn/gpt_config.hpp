@@ -2,6 +2,8 @@
 /// @file nn/gpt_config.hpp
 /// Runtime sizes and switches of the GPT-2-style transformer (HF `GPT2Config` names).
 
+#include <limits>
+
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/activations.hpp"
@@ -21,7 +23,12 @@ struct GptConfig {
   double layer_norm_epsilon = 1e-5;
   double initializer_range = 0.02;            ///< GPT-2 init stddev
 
-  Index inner() const { return n_inner > 0 ? n_inner : 4 * n_embd; }
+  /// (Saturates instead of overflowing for sizes validate refuses.)
+  Index inner() const {
+    if (n_inner > 0) return n_inner;
+    return n_embd > std::numeric_limits<Index>::max() / 4 ? std::numeric_limits<Index>::max()
+                                                          : 4 * n_embd;
+  }
   Index head_dim() const { return n_embd / n_head; }
 
   /// Throws InvalidArgument on inconsistent values.

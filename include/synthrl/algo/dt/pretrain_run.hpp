@@ -237,6 +237,12 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
             "a text file (text = true)");
   }
   GptLmConfig lmc = cfg.lm;
+  // Batches are batch x context tokens: refuse sizes whose product would overflow.
+  auto check_batch = [&](Index length) {
+    require(static_cast<long double>(cfg.batch) * static_cast<long double>(length) <= 2147483648.0L,
+            kWhere, "batch x context", std::to_string(cfg.batch) + " x " + std::to_string(length),
+            "<= 2^31 tokens");
+  };
   JsonObject j;
   j.set("algorithm", "gpt").set("version", kVersion).set("seed", cfg.opt.seed);
   j.set("batch", static_cast<std::int64_t>(cfg.batch)).set("updates", cfg.updates);
@@ -262,6 +268,7 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
     if (lmc.vocab <= 0) lmc.vocab = mc.states;
     require(lmc.vocab >= mc.states, kWhere, "vocab", lmc.vocab, ">= the chain's states");
     lmc.positions = mc.length;
+    check_batch(mc.length);
     j.set("data", "stream:mc").set("states", static_cast<std::int64_t>(mc.states))
         .set("order", static_cast<std::int64_t>(mc.order)).set("temperature", mc.temperature)
         .set("data_seed", mc.seed);
@@ -283,6 +290,7 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   require<OutOfRange>(lmc.vocab >= f.vocab, kWhere, "largest token id + 1 in the data", f.vocab,
                       "<= vocab " + std::to_string(lmc.vocab));
   lmc.positions = L;
+  check_batch(L);
   require(cfg.holdout >= 0 && cfg.holdout < f.tokens.rows(), kWhere, "holdout", cfg.holdout,
           "in [0, rows)");
   const Index ntrain = f.tokens.rows() - cfg.holdout;

@@ -58,6 +58,11 @@ struct DtTrainConfig {
     require(threads == 1 || threads == 2, where, "threads", threads, "1 or 2");
     require(batch >= 1, where, "batch", batch, ">= 1");
     require(context >= 1, where, "context", context, ">= 1");
+    // Three tokens per step of every window: sizes whose batch would overflow are refused.
+    require(
+        3.0L * static_cast<long double>(batch) * static_cast<long double>(context) <= 2147483648.0L,
+        where, "batch x context", std::to_string(batch) + " x " + std::to_string(context),
+        "3 x batch x context <= 2^31 tokens");
     check_positive(where, "lr", lr);
     require(weight_decay >= 0, where, "weight_decay", weight_decay, ">= 0");
     require(eps >= 0, where, "eps", eps, ">= 0");
