@@ -1,6 +1,7 @@
 synthrl_add_test(test_cql_update SOURCES test_cql_update.cpp LABELS cql)
 synthrl_add_test(test_cql_alloc SOURCES test_cql_alloc.cpp LABELS cql)
 synthrl_add_test(test_cql_safe_q SOURCES test_cql_safe_q.cpp LABELS cql)
+synthrl_add_test(test_cql_policies SOURCES test_cql_policies.cpp LABELS cql)
 if(TARGET synthrl::hdf5)
   synthrl_add_test(test_cql_train SOURCES test_cql_train.cpp LIBS synthrl::hdf5 LABELS cql)
   # The learning check is hidden from the unit run (tag [.learning]); ctest runs it as "learning".

@@ -7,8 +7,8 @@
 namespace synthrl {
 #define SYNTHRL_NN_INSTANTIATE(T)                                                              \
   template class Linear<T>;                                                                    \
-  template class ReLU<T>;                                                                      \
-  template class Tanh<T>;                                                                      \
+  template class detail::OutputCachedActivation<T, detail::ReluFn>; /* ReLU<T> */              \
+  template class detail::OutputCachedActivation<T, detail::TanhFn>; /* Tanh<T> */              \
   template class Gelu<T>;                                                                      \
   template class LayerNorm<T>;                                                                 \
   template class Embedding<T>;                                                                 \

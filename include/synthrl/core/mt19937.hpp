@@ -20,6 +20,27 @@
 #include <array>
 #include <cstdint>
 
+namespace synthrl::detail {
+/// MT19937's output tempering of a state word.
+inline std::uint32_t mt_temper(std::uint32_t y) {
+  y ^= y >> 11;
+  y ^= (y << 7) & 0x9d2c5680u;
+  y ^= (y << 15) & 0xefc60000u;
+  y ^= y >> 18;
+  return y;
+}
+/// One twisted state word from words i, i+1 and i+397 of the previous block.
+inline std::uint32_t mt_twisted(std::uint32_t cur, std::uint32_t next, std::uint32_t far) {
+  const std::uint32_t y = (cur & 0x80000000u) | (next & 0x7fffffffu);
+  return far ^ (y >> 1) ^ ((0u - (y & 1u)) & 0x9908b0dfu);
+}
+/// numpy's 53-bit double in [0, 1) from two outputs: (a >> 5, b >> 6) / 2^53.
+inline double mt_double(std::uint32_t a, std::uint32_t b) {
+  return (static_cast<double>(a >> 5) * 67108864.0 + static_cast<double>(b >> 6)) /
+         9007199254740992.0;
+}
+}  // namespace synthrl::detail
+
 namespace synthrl::np {
 
 /// numpy's legacy MT19937 bit generator (seeded like `RandomState.seed(int)`).
@@ -53,7 +74,7 @@ class Mt19937 {
   std::uint32_t next32() {
     if (pos_ >= kN) twist_block();
     if (lazy_) twist_word_lazily(pos_);
-    return temper(key_[static_cast<std::size_t>(pos_++)]);
+    return synthrl::detail::mt_temper(key_[static_cast<std::size_t>(pos_++)]);
   }
 
   /// numpy `mt19937_next64`: high word drawn first.
@@ -64,9 +85,8 @@ class Mt19937 {
 
   /// Uniform double in [0, 1) with 53 bits from two draws (numpy legacy `random_sample`).
   double next_double() {
-    const std::uint32_t a = next32() >> 5;
-    const std::uint32_t b = next32() >> 6;
-    return (static_cast<double>(a) * 67108864.0 + static_cast<double>(b)) / 9007199254740992.0;
+    const std::uint32_t a = next32();
+    return synthrl::detail::mt_double(a, next32());
   }
 
   /// Copies the numpy-visible state (`RandomState.get_state()[1:3]`: key and pos). A lazily
@@ -83,19 +103,6 @@ class Mt19937 {
   }
 
  private:
-  static std::uint32_t temper(std::uint32_t y) {
-    y ^= y >> 11;
-    y ^= (y << 7) & 0x9d2c5680u;
-    y ^= (y << 15) & 0xefc60000u;
-    y ^= y >> 18;
-    return y;
-  }
-
-  static std::uint32_t twisted(std::uint32_t cur, std::uint32_t next, std::uint32_t far) {
-    const std::uint32_t y = (cur & 0x80000000u) | (next & 0x7fffffffu);
-    return far ^ (y >> 1) ^ ((0u - (y & 1u)) & 0x9908b0dfu);
-  }
-
   /// Extends the init recurrence so that words [0, n) exist.
   void fill_init(int n) {
     std::uint32_t prev = key_[static_cast<std::size_t>(filled_ - 1)];
@@ -113,9 +120,9 @@ class Mt19937 {
     const int need = i + kM < kN ? far + 1 : (i + 2 < kN ? i + 2 : kN);
     if (filled_ < need) fill_init(need);
     const int nxt = i + 1 < kN ? i + 1 : 0;
-    key_[static_cast<std::size_t>(i)] =
-        twisted(key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
-                key_[static_cast<std::size_t>(far)]);
+    key_[static_cast<std::size_t>(i)] = synthrl::detail::mt_twisted(
+        key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
+        key_[static_cast<std::size_t>(far)]);
     if (i == kN - 1) lazy_ = false;
   }
 
@@ -130,9 +137,9 @@ class Mt19937 {
     for (int i = 0; i < kN; ++i) {
       const int far = i + kM < kN ? i + kM : i + kM - kN;
       const int nxt = i + 1 < kN ? i + 1 : 0;
-      key_[static_cast<std::size_t>(i)] =
-          twisted(key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
-                  key_[static_cast<std::size_t>(far)]);
+      key_[static_cast<std::size_t>(i)] = synthrl::detail::mt_twisted(
+          key_[static_cast<std::size_t>(i)], key_[static_cast<std::size_t>(nxt)],
+          key_[static_cast<std::size_t>(far)]);
     }
     pos_ = 0;
   }

@@ -129,6 +129,28 @@ std::string csv_cell(const Cell& c, bool best) {
   std::snprintf(b, sizeof b, "%.6g,%.6g,%zu,%d", c.mean, c.std, c.n, best ? 1 : 0);
   return b;
 }
+// Appends `name` to `names` unless it is there already (first-seen order).
+inline void add_once(std::vector<std::string>& names, const std::string& name) {
+  if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+}
+// The distinct names of `present`: those in `preferred` first, in its order, then the others
+// alphabetically.
+inline std::vector<std::string> ordered_names(std::vector<std::string> present,
+                                              const std::vector<std::string>& preferred) {
+  std::sort(present.begin(), present.end());
+  present.erase(std::unique(present.begin(), present.end()), present.end());
+  std::vector<std::string> out;
+  for (const auto& v : preferred)
+    if (std::binary_search(present.begin(), present.end(), v)) add_once(out, v);
+  for (const auto& v : present) add_once(out, v);
+  return out;
+}
+// "a, b, c".
+inline std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& v : names) s += (s.empty() ? "" : ", ") + v;
+  return s;
+}
 }  // namespace report_detail
 
 class ResultTable {
@@ -136,18 +158,14 @@ class ResultTable {
   /// Builds the table; `variant_order` fixes the column order (others follow alphabetically).
   ResultTable(const std::vector<RunRecord>& runs, std::vector<std::string> variant_order = {}) {
     std::map<std::pair<std::string, std::string>, std::vector<double>> groups;
-    std::set<std::string> vs;
+    std::vector<std::string> vs;
     for (const auto& r : runs) {
       groups[{r.dataset, r.variant}].push_back(r.value);
-      if (std::find(datasets_.begin(), datasets_.end(), r.dataset) == datasets_.end())
-        datasets_.push_back(r.dataset);
-      vs.insert(r.variant);
+      datasets_.push_back(r.dataset);
+      vs.push_back(r.variant);
     }
-    std::sort(datasets_.begin(), datasets_.end());
-    for (const auto& v : variant_order)
-      if (vs.count(v)) variants_.push_back(v);
-    for (const auto& v : vs)
-      if (std::find(variants_.begin(), variants_.end(), v) == variants_.end()) variants_.push_back(v);
+    datasets_ = report_detail::ordered_names(datasets_, {});
+    variants_ = report_detail::ordered_names(vs, variant_order);
     for (const auto& [key, values] : groups) cells_[key] = aggregate(values);
   }
 
@@ -257,7 +275,7 @@ class RatioTable {
   /// fraction must be in (0, 1].
   explicit RatioTable(const std::vector<RunRecord>& runs, std::vector<std::string> variant_order = {}) {
     std::map<Key, std::vector<double>> groups;
-    std::set<std::string> vs;
+    std::vector<std::string> vs;
     std::set<std::pair<std::string, double>> cols;
     std::set<double> fr;
     for (const auto& r : runs) {
@@ -265,18 +283,13 @@ class RatioTable {
         fail<InvalidArgument>("RatioTable::RatioTable", "fraction of " + r.dataset + "/" + r.variant, r.fraction,
                               "in (0, 1]");
       groups[{r.dataset, r.variant, r.fraction}].push_back(r.value);
-      if (std::find(datasets_.begin(), datasets_.end(), r.dataset) == datasets_.end())
-        datasets_.push_back(r.dataset);
-      vs.insert(r.variant);
+      datasets_.push_back(r.dataset);
+      vs.push_back(r.variant);
       cols.insert({r.variant, r.fraction});
       fr.insert(r.fraction);
     }
-    std::sort(datasets_.begin(), datasets_.end());
-    std::vector<std::string> variants;
-    for (const auto& v : variant_order)
-      if (vs.count(v)) variants.push_back(v);
-    for (const auto& v : vs)
-      if (std::find(variants.begin(), variants.end(), v) == variants.end()) variants.push_back(v);
+    datasets_ = report_detail::ordered_names(datasets_, {});
+    const std::vector<std::string> variants = report_detail::ordered_names(vs, variant_order);
     fractions_.assign(fr.begin(), fr.end());
     for (const auto& v : variants)
       for (double f : fractions_)

@@ -49,28 +49,18 @@ class SpeedTable {
     constexpr const char* where = "SpeedTable::SpeedTable";
     require(fraction > 0.0 && std::isfinite(fraction), where, "fraction", fraction, "> 0");
     std::map<std::string, std::vector<double>> finals;
-    std::vector<std::string> sorted_variants;
+    std::vector<std::string> variants;
     for (const auto& r : runs) {
       auto& points = curves_[{r.dataset, r.variant}];
       for (const auto& [u, score] : r.curve) points[u].push_back(score);
       if (r.variant == baseline_) finals[r.dataset].push_back(r.final);
-      if (std::find(datasets_.begin(), datasets_.end(), r.dataset) == datasets_.end())
-        datasets_.push_back(r.dataset);
-      if (std::find(sorted_variants.begin(), sorted_variants.end(), r.variant) ==
-          sorted_variants.end())
-        sorted_variants.push_back(r.variant);
+      datasets_.push_back(r.dataset);
+      variants.push_back(r.variant);
     }
-    std::sort(datasets_.begin(), datasets_.end());
-    std::sort(sorted_variants.begin(), sorted_variants.end());
-    for (const auto& v : variant_order)
-      if (std::find(sorted_variants.begin(), sorted_variants.end(), v) != sorted_variants.end())
-        variants_.push_back(v);
-    for (const auto& v : sorted_variants)
-      if (std::find(variants_.begin(), variants_.end(), v) == variants_.end())
-        variants_.push_back(v);
+    datasets_ = report_detail::ordered_names(datasets_, {});
+    variants_ = report_detail::ordered_names(variants, variant_order);
     if (finals.empty()) {
-      std::string known;
-      for (const auto& v : variants_) known += (known.empty() ? "" : ", ") + v;
+      const std::string known = report_detail::joined(variants_);
       fail<InvalidArgument>(where, "baseline variant", baseline_,
                             known.empty() ? std::string("a variant with runs") : "one of " + known);
     }

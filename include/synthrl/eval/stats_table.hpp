@@ -56,29 +56,19 @@ class StatsTable {
     check_bootstrap_options(where, options_);
     require(!runs.empty(), where, "runs", 0, ">= 1 run");
     std::map<std::pair<std::string, std::string>, std::vector<double>> scores;
-    std::vector<std::string> sorted_variants;
+    std::vector<std::string> variants;
     for (const auto& r : runs) {
       require(std::isfinite(r.value), where, "score of " + r.dataset + "/" + r.variant, r.value,
               "a finite score");
       scores[{r.dataset, r.variant}].push_back(r.value);
-      if (std::find(datasets_.begin(), datasets_.end(), r.dataset) == datasets_.end())
-        datasets_.push_back(r.dataset);
-      if (std::find(sorted_variants.begin(), sorted_variants.end(), r.variant) ==
-          sorted_variants.end())
-        sorted_variants.push_back(r.variant);
+      datasets_.push_back(r.dataset);
+      variants.push_back(r.variant);
     }
-    std::sort(datasets_.begin(), datasets_.end());
-    std::sort(sorted_variants.begin(), sorted_variants.end());
-    for (const auto& v : variant_order)
-      if (std::find(sorted_variants.begin(), sorted_variants.end(), v) != sorted_variants.end())
-        variants_.push_back(v);
-    for (const auto& v : sorted_variants)
-      if (std::find(variants_.begin(), variants_.end(), v) == variants_.end())
-        variants_.push_back(v);
+    datasets_ = report_detail::ordered_names(datasets_, {});
+    variants_ = report_detail::ordered_names(variants, variant_order);
     if (std::find(variants_.begin(), variants_.end(), baseline_) == variants_.end()) {
-      std::string known;
-      for (const auto& v : variants_) known += (known.empty() ? "" : ", ") + v;
-      fail<InvalidArgument>(where, "baseline variant", baseline_, "one of " + known);
+      fail<InvalidArgument>(where, "baseline variant", baseline_,
+                            "one of " + report_detail::joined(variants_));
     }
     for (auto& [key, values] : scores) std::sort(values.begin(), values.end());
 

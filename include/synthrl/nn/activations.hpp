@@ -13,6 +13,7 @@
 #include <cmath>
 #include <concepts>
 #include <numbers>
+#include <type_traits>
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
@@ -22,18 +23,20 @@ namespace synthrl {
 /// Which activation a block or MLP uses (runtime switch).
 enum class Activation { kNone, kRelu, kGelu, kTanh };
 
-/// y = max(x, 0). Cache: y.
-template <std::floating_point T>
-class ReLU {
+namespace detail {
+/// An activation whose derivative is a function of its output: y = Fn::value(x),
+/// dx = Fn::grad(y, dy). Cache: y.
+template <std::floating_point T, class Fn>
+class OutputCachedActivation {
  public:
   const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
-    y_ = x.cwiseMax(T(0));
+    y_ = Fn::value(x.array());
     return y_;
   }
   const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
-    require_forwarded("ReLU::backward", y_);
-    check_same_shape("ReLU::backward", "dy", dy, y_);
-    dx_ = (y_.array() > T(0)).select(dy.array(), T(0));
+    require_forwarded(Fn::kBackward, y_);
+    check_same_shape(Fn::kBackward, "dy", dy, y_);
+    dx_ = Fn::grad(y_.array(), dy.array());
     return dx_;
   }
   void zero_grad() {}
@@ -43,28 +46,34 @@ class ReLU {
  private:
   Mat<T> y_, dx_;  // (N, C)
 };
+
+template <class A>
+using ScalarOf = typename std::decay_t<A>::Scalar;
+
+struct ReluFn {
+  static constexpr const char* kBackward = "ReLU::backward";
+  static auto value(const auto& x) { return x.cwiseMax(ScalarOf<decltype(x)>(0)); }
+  static auto grad(const auto& y, const auto& dy) {
+    using S = ScalarOf<decltype(y)>;
+    return (y > S(0)).select(dy, S(0));
+  }
+};
+struct TanhFn {
+  static constexpr const char* kBackward = "Tanh::backward";
+  static auto value(const auto& x) { return x.tanh(); }
+  static auto grad(const auto& y, const auto& dy) {
+    return dy * (ScalarOf<decltype(y)>(1) - y.square());
+  }
+};
+}  // namespace detail
+
+/// y = max(x, 0). Cache: y.
+template <std::floating_point T>
+using ReLU = detail::OutputCachedActivation<T, detail::ReluFn>;
 
 /// y = tanh(x). Cache: y.
 template <std::floating_point T>
-class Tanh {
- public:
-  const Mat<T>& forward(Eigen::Ref<const Mat<T>> x) {
-    y_ = x.array().tanh();
-    return y_;
-  }
-  const Mat<T>& backward(Eigen::Ref<const Mat<T>> dy) {
-    require_forwarded("Tanh::backward", y_);
-    check_same_shape("Tanh::backward", "dy", dy, y_);
-    dx_ = dy.array() * (T(1) - y_.array().square());
-    return dx_;
-  }
-  void zero_grad() {}
-  template <class F>
-  void visit_params(F&&) {}
-
- private:
-  Mat<T> y_, dx_;  // (N, C)
-};
+using Tanh = detail::OutputCachedActivation<T, detail::TanhFn>;
 
 /// GPT-2's tanh-approximated GELU. Cache: x.
 template <std::floating_point T>

@@ -108,14 +108,8 @@ class CausalSelfAttention {
   }
 
   /// Dropout mode (see dropout.hpp): train(rng) borrows rng, eval() is deterministic.
-  void train(Rng& rng, SequenceLane lane = {}) {
-    attn_drop_.train(rng, lane);
-    resid_drop_.train(rng, lane);
-  }
-  void eval() {
-    attn_drop_.eval();
-    resid_drop_.eval();
-  }
+  void train(Rng& rng, SequenceLane lane = {}) { train_all(rng, lane, attn_drop_, resid_drop_); }
+  void eval() { eval_all(attn_drop_, resid_drop_); }
 
   Linear<T>& c_attn() { return c_attn_; }
   Linear<T>& c_proj() { return c_proj_; }

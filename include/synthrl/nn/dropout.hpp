@@ -37,6 +37,17 @@ struct SequenceLane {
   Index before = 0, own = 1, after = 0;
 };
 
+/// Training mode for every part (each has `train(rng, lane)`), noise from `rng` (borrowed).
+template <class... Parts>
+void train_all(Rng& rng, SequenceLane lane, Parts&... parts) {
+  (parts.train(rng, lane), ...);
+}
+/// Evaluation mode for every part.
+template <class... Parts>
+void eval_all(Parts&... parts) {
+  (parts.eval(), ...);
+}
+
 /// Dropout with probability p in [0, 1).
 /// @tparam T floating-point scalar (`std::floating_point`).
 template <std::floating_point T>

@@ -93,14 +93,8 @@ class GptBlock {
   }
 
   /// Dropout mode (dropout.hpp).
-  void train(Rng& rng, SequenceLane lane = {}) {
-    attn_.train(rng, lane);
-    drop_.train(rng, lane);
-  }
-  void eval() {
-    attn_.eval();
-    drop_.eval();
-  }
+  void train(Rng& rng, SequenceLane lane = {}) { train_all(rng, lane, attn_, drop_); }
+  void eval() { eval_all(attn_, drop_); }
 
   CausalSelfAttention<T>& attn() { return attn_; }
   LayerNorm<T>& ln_1() { return ln_1_; }

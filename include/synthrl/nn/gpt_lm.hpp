@@ -75,16 +75,9 @@ class GptLm {
 
   const GptLmConfig& config() const { return cfg_; }
 
-  /// Dropout on (noise from `rng`, borrowed) / off.
   /// Dropout mode; `lane`: the sequences this replica works on (nn/dropout.hpp).
-  void train(Rng& rng, SequenceLane lane = {}) {
-    drop_.train(rng, lane);
-    stack_.train(rng, lane);
-  }
-  void eval() {
-    drop_.eval();
-    stack_.eval();
-  }
+  void train(Rng& rng, SequenceLane lane = {}) { train_all(rng, lane, drop_, stack_); }
+  void eval() { eval_all(drop_, stack_); }
 
   /// Hidden states for tokens (B, T): (B*T, C). Throws OutOfRange on ids outside [0, V) and
   /// InvalidArgument when T exceeds the context P.

@@ -99,6 +99,29 @@ inline void seeded_softmax_row(std::span<const std::uint64_t> entropy, Index V, 
   g.random(p, V);
   softmax_numpy(p, V, tau);
 }
+
+/// The seed words of the row of context ctx[0..k): c + 1 + seed for each token c (the row
+/// generator is default_rng(words)). Holds up to 8 words inline; not copyable (words() views it).
+class ContextEntropy {
+ public:
+  ContextEntropy(const std::int32_t* ctx, Index k, std::uint64_t seed) {
+    std::uint64_t* e = small_.data();
+    if (k > static_cast<Index>(small_.size())) {
+      big_.resize(static_cast<std::size_t>(k));
+      e = big_.data();
+    }
+    for (Index i = 0; i < k; ++i) e[i] = static_cast<std::uint64_t>(ctx[i]) + 1 + seed;
+    words_ = std::span<const std::uint64_t>(e, static_cast<std::size_t>(k));
+  }
+  ContextEntropy(const ContextEntropy&) = delete;
+  ContextEntropy& operator=(const ContextEntropy&) = delete;
+  std::span<const std::uint64_t> words() const { return words_; }
+
+ private:
+  std::array<std::uint64_t, 8> small_{};
+  std::vector<std::uint64_t> big_;
+  std::span<const std::uint64_t> words_;
+};
 }  // namespace detail
 
 /// n-step Markov chain token source.
@@ -113,17 +136,8 @@ class MarkovChain {
     double tau;
     std::uint64_t S0;
     void operator()(const std::int32_t* ctx, Index k, Entry* row) const {
-      std::array<std::uint64_t, 8> small{};
-      std::vector<std::uint64_t> big;
-      std::uint64_t* e = small.data();
-      if (k > 8) {
-        big.resize(static_cast<std::size_t>(k));
-        e = big.data();
-      }
-      for (Index i = 0; i < k; ++i) e[i] = static_cast<std::uint64_t>(ctx[i]) + 1 + S0;
       std::vector<double> p(static_cast<std::size_t>(V));
-      detail::seeded_softmax_row(std::span<const std::uint64_t>(e, static_cast<std::size_t>(k)),
-                                 V, tau, p.data());
+      detail::seeded_softmax_row(detail::ContextEntropy(ctx, k, S0).words(), V, tau, p.data());
       if constexpr (Policy::kExact) {
         detail::multinomial_conditionals(p.data(), row, V);
       } else {
@@ -273,15 +287,7 @@ class MarkovChain {
 
   /// The row stream of context ctx[0..k): default_rng([c + 1 + S0 ...]) before any draw.
   Pcg64 row_stream(const std::int32_t* ctx, Index k) const {
-    std::array<std::uint64_t, 8> small{};
-    std::vector<std::uint64_t> big;
-    std::uint64_t* e = small.data();
-    if (k > 8) {
-      big.resize(static_cast<std::size_t>(k));
-      e = big.data();
-    }
-    for (Index i = 0; i < k; ++i) e[i] = static_cast<std::uint64_t>(ctx[i]) + 1 + cfg_.seed;
-    np::Generator g(std::span<const std::uint64_t>(e, static_cast<std::size_t>(k)));
+    np::Generator g(detail::ContextEntropy(ctx, k, cfg_.seed).words());
     return g.bit_generator();
   }
   /// One rejection draw from softmax(u / tau) of the row stream `base`.

@@ -60,6 +60,10 @@ struct MdpConfig {
 };
 
 namespace detail {
+/// The numpy seed of transition row (s, a): 888 s + 777 a.
+inline constexpr Index kRowSeedPerState = 888;
+inline constexpr Index kRowSeedPerAction = 777;
+
 inline void validate(const MdpConfig& c, const char* where) {
   constexpr double kU32 = 4294967295.0;
   require(c.states >= 1, where, "states", c.states, ">= 1");
@@ -72,8 +76,9 @@ inline void validate(const MdpConfig& c, const char* where) {
           c.transition_temperature, "> 0 (inf for uniform)");
   require(c.threads >= 1, where, "threads", c.threads, ">= 1");
   // numpy seeds must fit in 32 bits.
-  const double row_seed = 888.0 * static_cast<double>(c.states - 1) +
-                          777.0 * static_cast<double>(c.actions - 1);
+  const double row_seed =
+      static_cast<double>(kRowSeedPerState) * static_cast<double>(c.states - 1) +
+      static_cast<double>(kRowSeedPerAction) * static_cast<double>(c.actions - 1);
   require(row_seed <= kU32, where, "888 (states-1) + 777 (actions-1)", row_seed,
           "<= 2^32-1 (a numpy seed)");
   const double draw_seed = 666.0 + 1000.0 * static_cast<double>(c.trajectories - 1) +
@@ -95,7 +100,7 @@ inline void mdp_row_cdf(std::uint32_t seed, Index n, double tau, double* cdf, co
   rs.rand(u.data(), n);
   softmax_torch_f32(u.data(), p.data(), n, tau);
   for (Index j = 0; j < n; ++j) u[static_cast<std::size_t>(j)] = p[static_cast<std::size_t>(j)];
-  const double s = kahan_sum(u.data(), n);
+  const double s = np::detail::kahan_sum(u.data(), n);
   if (!(std::abs(s - 1.0) <= 3.4526698300124393e-04))  // sqrt(float32 eps), numpy's atol
     fail<DataError>(where, "probabilities do not sum to 1", s, "1 +- sqrt(eps32)");
   choice_cdf(u.data(), cdf, n);
@@ -142,7 +147,8 @@ class SyntheticMdp {
         transition_(cfg.states, cfg.states * cfg.actions, 1,
                     std::isinf(cfg.transition_temperature) ? 0 : cfg.cache_bytes - cfg.cache_bytes / 8,
                     cfg.threads,
-                    Builder{cfg.states, 888, 777, cfg.actions, cfg.transition_temperature}) {}
+                    Builder{cfg.states, detail::kRowSeedPerState, detail::kRowSeedPerAction,
+                            cfg.actions, cfg.transition_temperature}) {}
 
   const MdpConfig& config() const { return cfg_; }
   Index state_count() const { return cfg_.states; }
@@ -205,7 +211,8 @@ class SyntheticMdp {
   void transition_row(std::int32_t state, std::int32_t action, double* p) const {
     require<OutOfRange>(action >= 0 && action < cfg_.actions, "SyntheticMdp::transition_row",
                         "action", action, "in [0, actions)");
-    row_probs(static_cast<std::uint32_t>(888 * check_state(state) + 777 * Index{action}),
+    row_probs(static_cast<std::uint32_t>(detail::kRowSeedPerState * check_state(state) +
+                                        detail::kRowSeedPerAction * Index{action}),
               cfg_.states, cfg_.transition_temperature, p);
   }
   /// Bytes held by cached rows.

@@ -31,6 +31,7 @@
 #include <cmath>
 #include <concepts>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "synthrl/algo/cql/actor.hpp"
@@ -112,15 +113,23 @@ template <std::floating_point T, ConservativeRegulariser<T> Reg = CqlH,
           TargetRule<T> Target = SafeQTarget>
 class CqlLearner {
  public:
-  /// Builds fresh networks from `rng` (critic 1, critic 2, actor; targets are copies).
+  /// Builds fresh networks from `rng` (critic 1, critic 2, actor; targets are copies); the
+  /// regulariser from the configuration (regulariser_from, policies.hpp), a default target rule.
   CqlLearner(const CqlConfig& cfg, Rng& rng)
+      : CqlLearner(cfg, rng,
+                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling),
+                   Target{}) {}
+  /// The same with the user's regulariser and target rule (cfg's min_q_weight, cql_temp and
+  /// importance_sampling are then the regulariser's business, not the learner's).
+  CqlLearner(const CqlConfig& cfg, Rng& rng, Reg regulariser, Target target_rule)
       : cfg_((cfg.validate("CqlLearner::CqlLearner"), cfg)),
         critic_{CqlCritic<T>(cfg.obs_dim, cfg.act_dim, cfg.critic_hidden, rng),
                 CqlCritic<T>(cfg.obs_dim, cfg.act_dim, cfg.critic_hidden, rng)},
         target_{critic_[0], critic_[1]},
         actor_(cfg.obs_dim, cfg.act_dim, cfg.actor_hidden, rng, cfg.log_std_multiplier_init,
                cfg.log_std_offset_init),
-        reg_{cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling},
+        reg_(std::move(regulariser)),
+        target_rule_(std::move(target_rule)),
         lanes_(cfg.threads) {
     build_optimisers();
   }

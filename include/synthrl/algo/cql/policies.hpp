@@ -106,6 +106,16 @@ struct CqlH {
   }
 };
 
+/// The regulariser a learner builds when the user passes none: one brace-initialised from the
+/// configuration's (min_q_weight, cql_temp, importance_sampling), as CqlH, else a default one.
+template <class R>
+R regulariser_from(double weight, double temperature, bool importance_sampling) {
+  if constexpr (requires { R{weight, temperature, importance_sampling}; })
+    return R{weight, temperature, importance_sampling};
+  else
+    return R{};
+}
+
 /// A target rule transforms y = min(Q1', Q2')(s', a') in place.
 template <class P, class T>
 concept TargetRule = requires(const P& p, Vec<T>& y) { p.apply(y); };

@@ -22,6 +22,7 @@
 #include <concepts>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "synthrl/algo/cql/config.hpp"
@@ -113,11 +114,18 @@ class CqlTrainer {
 
   /// A temporary would be gone before the first step: keep the data in a variable.
   CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data) = delete;
+  CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data, Reg regulariser, Target target_rule = {}) =
+      delete;
   /// Borrows `data` (it must outlive the trainer). Validates dims and sizes buffers.
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data)
+      : CqlTrainer(cfg, data,
+                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling)) {}
+  /// The same with the user's regulariser and target rule (a rule with a bound gets Safe Q's
+  /// q_max when cfg.safe_q is on, as above).
+  CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data, Reg regulariser, Target target_rule = {})
       : cfg_(checked(cfg, data)),
         init_rng_(cfg.seed, 1),
-        learner_(cfg_, init_rng_),
+        learner_(cfg_, init_rng_, std::move(regulariser), std::move(target_rule)),
         rng_(cfg.seed, 2),
         data_(data) {
     if constexpr (BoundedTargetRule<Target>) {

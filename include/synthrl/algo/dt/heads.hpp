@@ -94,15 +94,19 @@ class LinearActionHead {
   Mat<T> p_, dz_;  // (N, A)
 };
 
-/// An action-head policy: a class template over the scalar type with forward/backward taking
-/// the token module (for weight tying).
+/// An action-head policy: a class template over the scalar type, built from (C, A, rng), with
+/// forward(tokens, h (N, C)) -> p (N, A) and backward(tokens, dp) -> dh (N, C) taking the token
+/// module (for weight tying), and its parameters for the optimiser (visit_params). A user head
+/// is any template with these members (tests/dt/test_dt_head.cpp has two).
 template <template <class> class H, class T>
-concept DtActionHead = std::floating_point<T> && requires(H<T>& h, DtTokens<T>& tok,
-                                                          const Mat<T>& x) {
-  { h.forward(tok, x) } -> std::same_as<const Mat<T>&>;
-  { h.backward(tok, x) } -> std::same_as<const Mat<T>&>;
-  h.zero_grad();
-  { H<T>::kTied } -> std::convertible_to<bool>;
-};
+concept DtActionHead =
+    std::floating_point<T> && std::constructible_from<H<T>, Index, Index, Rng&> &&
+    requires(H<T>& h, DtTokens<T>& tok, const Mat<T>& x) {
+      { h.forward(tok, x) } -> std::same_as<const Mat<T>&>;
+      { h.backward(tok, x) } -> std::same_as<const Mat<T>&>;
+      h.zero_grad();
+      h.visit_params([](const auto&, auto&, auto&) {});
+      { H<T>::kTied } -> std::convertible_to<bool>;
+    };
 
 }  // namespace synthrl

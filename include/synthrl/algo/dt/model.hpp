@@ -60,6 +60,7 @@ struct DtModelConfig {
 /// template (`DtActionHead`).
 template <std::floating_point T, DtTokenOrder Order = LnThenTimestep,
           template <class> class Head = TiedActionHead>
+  requires DtActionHead<Head, T>
 class DecisionTransformer {
  public:
   using Scalar = T;
@@ -78,14 +79,8 @@ class DecisionTransformer {
   const DtModelConfig& config() const { return cfg_; }
 
   /// Dropout mode; `lane`: the sequences this replica works on (nn/dropout.hpp).
-  void train(Rng& rng, SequenceLane lane = {}) {
-    drop_.train(rng, lane);
-    stack_.train(rng, lane);
-  }
-  void eval() {
-    drop_.eval();
-    stack_.eval();
-  }
+  void train(Rng& rng, SequenceLane lane = {}) { train_all(rng, lane, drop_, stack_); }
+  void eval() { eval_all(drop_, stack_); }
 
   /// Predicted actions at every step of the batch: (B*K, A), tanh-bounded.
   const Mat<T>& forward(const DtBatch<T>& batch) {

@@ -13,22 +13,10 @@
 
 #include <cstdint>
 
+#include "synthrl/core/mt19937.hpp"
 #include "synthrl/core/types.hpp"
 
 namespace synthrl::detail {
-
-inline std::uint32_t mt_temper(std::uint32_t y) {
-  y ^= y >> 11;
-  y ^= (y << 7) & 0x9d2c5680u;
-  y ^= (y << 15) & 0xefc60000u;
-  y ^= y >> 18;
-  return y;
-}
-
-inline std::uint32_t mt_twisted(std::uint32_t cur, std::uint32_t next, std::uint32_t far) {
-  const std::uint32_t y = (cur & 0x80000000u) | (next & 0x7fffffffu);
-  return far ^ (y >> 1) ^ ((y & 1u) ? 0x9908b0dfu : 0u);
-}
 
 /// out[i] = first random_sample() after seed(seeds[i]). seeds, out: (n,)
 inline void mt_first_doubles(const std::uint32_t* seeds, double* out, Index n) {
@@ -51,8 +39,7 @@ inline void mt_first_doubles(const std::uint32_t* seeds, double* out, Index n) {
     for (int l = 0; l < m; ++l) {
       const std::uint32_t a = mt_temper(mt_twisted(w0[l], w1[l], w397[l]));
       const std::uint32_t b = mt_temper(mt_twisted(w1[l], w2[l], w398[l]));
-      out[base + l] = (static_cast<double>(a >> 5) * 67108864.0 + static_cast<double>(b >> 6)) /
-                      9007199254740992.0;
+      out[base + l] = mt_double(a, b);
     }
   }
 }

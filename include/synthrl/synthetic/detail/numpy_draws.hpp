@@ -24,6 +24,7 @@
 #include <limits>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/np_common.hpp"
 #include "synthrl/core/pcg64.hpp"
 #include "synthrl/core/types.hpp"
 
@@ -100,19 +101,6 @@ inline std::int32_t searchsorted_right(const double* cdf, Index V, double u) {
     else hi = mid;
   }
   return static_cast<std::int32_t>(lo);
-}
-
-/// numpy's `abs(kahan_sum(p) - 1) > atol` check of `choice(p=...)`.
-inline double kahan_sum(const double* p, Index n) {
-  if (n <= 0) return 0.0;
-  double s = p[0], comp = 0.0;
-  for (Index i = 1; i < n; ++i) {
-    const double y = p[i] - comp;
-    const double t = s + y;
-    comp = (t - s) - y;
-    s = t;
-  }
-  return s;
 }
 
 }  // namespace synthrl::detail
