@@ -22,6 +22,7 @@
 #include <string_view>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/run_metrics.hpp"  // final_score, best_score
 
 namespace synthrl {
 
@@ -113,21 +114,6 @@ inline double normalized_score(double ret, const ReferenceScores& ref) {
 /// Normalised score of `ret` on the named environment or dataset.
 inline double normalized_score(double ret, std::string_view name) {
   return normalized_score(ret, reference_scores(name));
-}
-
-/// Mean of the last four evaluations (fewer if the run has fewer).
-inline double final_score(std::span<const double> evaluations) {
-  require(!evaluations.empty(), "final_score", "evaluations", 0, ">= 1");
-  const std::size_t n = std::min<std::size_t>(4, evaluations.size());
-  double s = 0;
-  for (std::size_t i = evaluations.size() - n; i < evaluations.size(); ++i) s += evaluations[i];
-  return s / static_cast<double>(n);
-}
-
-/// Best evaluation.
-inline double best_score(std::span<const double> evaluations) {
-  require(!evaluations.empty(), "best_score", "evaluations", 0, ">= 1");
-  return *std::max_element(evaluations.begin(), evaluations.end());
 }
 
 }  // namespace synthrl

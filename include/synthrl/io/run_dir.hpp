@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/run_metrics.hpp"
 #include "synthrl/io/atomic_file.hpp"
 #include "synthrl/io/json_writer.hpp"
 #include "synthrl/io/paths.hpp"
@@ -111,18 +112,20 @@ class RunDir {
   }
 
   /// Mean of `column` over the last four rows (the paper's "final" metric).
+  /// NaN without rows.
   double final_of(std::string_view column) const {
-    const std::size_t n = std::min<std::size_t>(4, rows_.size());
-    if (n == 0) return std::nan("");
-    double s = 0;
-    for (std::size_t i = rows_.size() - n; i < rows_.size(); ++i) s += value(rows_[i], column);
-    return s / static_cast<double>(n);
+    return rows_.empty() ? std::nan("") : final_score(column_values(column));
   }
-  /// Maximum of `column` over all rows (the paper's "best" metric).
+  /// Maximum of `column` over all rows (the paper's "best" metric); NaN without rows.
   double best_of(std::string_view column) const {
-    double b = -std::numeric_limits<double>::infinity();
-    for (const auto& r : rows_) b = std::max(b, value(r, column));
-    return rows_.empty() ? std::nan("") : b;
+    return rows_.empty() ? std::nan("") : best_score(column_values(column));
+  }
+  /// `column` of every row, in order.
+  std::vector<double> column_values(std::string_view column) const {
+    std::vector<double> v;
+    v.reserve(rows_.size());
+    for (const auto& r : rows_) v.push_back(value(r, column));
+    return v;
   }
 
   /// Writes summary.json with final/best of `score_column` plus `extra` fields.
