@@ -26,7 +26,7 @@
 #include "synthrl/synthetic/mdp.hpp"
 #include "synthrl/synthetic/transitions.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/data/d4rl.hpp"
 #endif
 

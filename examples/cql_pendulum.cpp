@@ -16,7 +16,7 @@
 
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
-#include "synthrl/data/scripted_dataset.hpp"
+#include "synthrl/collect/scripted_dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/synthetic/mdp.hpp"

@@ -18,7 +18,7 @@
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
-#include "synthrl/data/scripted_dataset.hpp"
+#include "synthrl/collect/scripted_dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"

@@ -3,7 +3,7 @@
 #include <optional>
 
 #include "common.hpp"
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/data/dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
@@ -305,7 +305,7 @@ void bind_dataset(py::module_& m) {
       py::arg("env"), py::arg("kind") = "medium", py::arg("transitions") = 1000000,
       py::arg("seed") = 0, py::arg("action_noise") = 0.05, py::arg("max_seconds") = 600.0,
       py::arg("max_iterations") = 2000, py::arg("legacy_mass") = false,
-      "A D4RL-like dataset collected with synthrl's behaviour policies (data/collect.hpp): "
+      "A D4RL-like dataset collected with synthrl's behaviour policies (collect/collect.hpp): "
       "(Dataset, report dict). kind: random, medium, expert, medium-replay, medium-expert.");
 }
 

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "command.hpp"
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/io/paths.hpp"
 #ifdef SYNTHRL_HAVE_HDF5

@@ -12,6 +12,7 @@
 #include "synthrl/core/error.hpp"
 #include "synthrl/core/generator.hpp"
 #include "synthrl/core/mt19937.hpp"
+#include "synthrl/core/nd_array.hpp"
 #include "synthrl/core/pcg64.hpp"
 #include "synthrl/core/random_state.hpp"
 #include "synthrl/core/rng.hpp"
@@ -44,9 +45,9 @@
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
 
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
+#include "synthrl/collect/scripted_dataset.hpp"
 #include "synthrl/data/dataset.hpp"
-#include "synthrl/data/scripted_dataset.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/env/rollout.hpp"
 

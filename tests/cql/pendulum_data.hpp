@@ -3,7 +3,7 @@
 // timeouts at the 200-step limit), for the CQL tests: the library's scripted_expert_dataset.
 #include <cstdint>
 
-#include "synthrl/data/scripted_dataset.hpp"
+#include "synthrl/collect/scripted_dataset.hpp"
 
 namespace cqltest {
 

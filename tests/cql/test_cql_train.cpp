@@ -10,7 +10,7 @@
 #include "pendulum_data.hpp"
 #include "synthrl/algo/cql/run.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/env/registry.hpp"
 
 using namespace synthrl;

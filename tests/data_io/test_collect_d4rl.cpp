@@ -9,7 +9,7 @@
 #include <numbers>
 #include <string>
 
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/data/d4rl.hpp"
 #include "synthrl/env/registry.hpp"
 
@@ -29,7 +29,7 @@ Dataset pendulum(DatasetKind k, Index n, double noise = 0.05) {
 }
 bool has(const Dataset& d, const std::string& key) { return d.extras().count(key) == 1; }
 
-/// log f of one clipped-Gaussian dimension, written independently of data/behaviour.hpp.
+/// log f of one clipped-Gaussian dimension, written independently of collect/behaviour.hpp.
 double log_f(double a, double m, double s, double lo, double hi) {
   if (a <= lo) return std::log(0.5 * std::erfc((m - lo) / (s * std::sqrt(2.0))));
   if (a >= hi) return std::log(0.5 * std::erfc((hi - m) / (s * std::sqrt(2.0))));

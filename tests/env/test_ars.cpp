@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "synthrl/algo/ars/ars.hpp"
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/env/mujoco/locomotion.hpp"
 
 using namespace synthrl;

@@ -7,7 +7,7 @@
 #include <fstream>
 
 #include "synthrl/algo/ars/linear_policy.hpp"
-#include "synthrl/data/collect.hpp"
+#include "synthrl/collect/collect.hpp"
 #include "synthrl/env/registry.hpp"
 
 using namespace synthrl;

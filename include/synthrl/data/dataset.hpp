@@ -27,10 +27,10 @@
 #include <vector>
 
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/nd_array.hpp"
 #include "synthrl/core/random_state.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/data/array.hpp"
 
 namespace synthrl {
 

@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "synthrl/core/error.hpp"
+#include "synthrl/core/nd_array.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/data/array.hpp"
 #include "synthrl/io/atomic_file.hpp"
 #include "synthrl/io/detail/hdf5_handle.hpp"
 #include "synthrl/io/detail/hdf5_read.hpp"

@@ -12,7 +12,7 @@
 #include <utility>
 
 #include "synthrl/core/error.hpp"
-#include "synthrl/data/array.hpp"
+#include "synthrl/core/nd_array.hpp"
 
 namespace synthrl::h5::detail {
 

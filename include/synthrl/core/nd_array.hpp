@@ -1,5 +1,5 @@
 #pragma once
-/// @file data/array.hpp
+/// @file core/nd_array.hpp
 /// `NdArray`: an n-dimensional array of any stored element type, kept bit-exact (the raw native
 /// bytes, row-major). Used for file members synthrl does not interpret itself (D4RL `infos/*`,
 /// `metadata/*`) so they survive a read -> write round trip with dtype and shape unchanged.

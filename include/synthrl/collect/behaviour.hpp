@@ -1,5 +1,5 @@
 #pragma once
-/// @file data/behaviour.hpp
+/// @file collect/behaviour.hpp
 /// Behaviour distributions of self-collected datasets and their log-densities, for D4RL's
 /// `infos/action_log_probs` and `metadata/policy/*`.
 ///
@@ -27,8 +27,8 @@
 #include <vector>
 
 #include "synthrl/algo/ars/linear_policy.hpp"
+#include "synthrl/core/nd_array.hpp"
 #include "synthrl/core/rng.hpp"
-#include "synthrl/data/array.hpp"
 #include "synthrl/env/policy.hpp"
 #include "synthrl/env/registry.hpp"
 

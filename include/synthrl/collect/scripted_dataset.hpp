@@ -1,12 +1,13 @@
 #pragma once
-/// @file data/scripted_dataset.hpp
+/// @file collect/scripted_dataset.hpp
 /// A small offline dataset from a classic-control scripted expert with Gaussian action noise σ
 /// (then clipped to the action box), in the D4RL step layout: `terminals` where the env
 /// terminated, `timeouts` at the time limit, whole episodes only.
 ///
 ///   episode e: env.reset(episode_seed(seed, e)), expert = make_scripted_policy(env, σ, seed + e)
 ///
-/// Used by the CQL examples and tests; `collect_dataset` (data/collect.hpp) has the D4RL recipes.
+/// Used by the CQL examples and tests; `collect_dataset` (collect/collect.hpp) has the D4RL
+/// recipes.
 
 #include <algorithm>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file data/collect.hpp
+/// @file collect/collect.hpp
 /// D4RL-like datasets collected with our own behaviour policies ("D4RL-like, self-collected").
 ///
 /// D4RL's recipes, with ARS linear policies instead of SAC (algo/ars):
@@ -23,7 +23,7 @@
 /// (σ = 0.1 costs about 24%). Episodes end at `terminals` (the env terminated) or `timeouts` (step
 /// 1000); the last episode of a file is cut at N rows and may end with neither flag, as in D4RL.
 ///
-/// Keys besides the step arrays (D4RL v2 layout, see data/behaviour.hpp for the densities):
+/// Keys besides the step arrays (D4RL v2 layout, see collect/behaviour.hpp for the densities):
 ///   infos/qpos, infos/qvel (N, nq), (N, nv) float32   every kind
 ///   infos/action_log_probs (N) float32                log p(a_t | s_t) under the behaviour
 ///       distribution that chose a_t; present when every row has one: not for ARS medium-replay
@@ -45,7 +45,7 @@
 #include <vector>
 
 #include "synthrl/algo/ars/ars.hpp"
-#include "synthrl/data/behaviour.hpp"
+#include "synthrl/collect/behaviour.hpp"
 #include "synthrl/data/dataset.hpp"
 #include "synthrl/env/episode_record.hpp"
 #include "synthrl/env/registry.hpp"
@@ -268,4 +268,4 @@ void fill_with(E& env, P& policy, D4rlBuilder& b, Index rows, std::uint64_t seed
 
 }  // namespace synthrl
 
-#include "synthrl/data/detail/collect_impl.hpp"
+#include "synthrl/collect/detail/collect_impl.hpp"

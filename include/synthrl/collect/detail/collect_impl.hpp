@@ -1,6 +1,6 @@
 #pragma once
-/// @file data/detail/collect_impl.hpp
-/// Bodies of `collect_dataset` (see data/collect.hpp for the recipes).
+/// @file collect/detail/collect_impl.hpp
+/// Bodies of `collect_dataset` (see collect/collect.hpp for the recipes).
 
 #include <chrono>
 #include <cmath>
