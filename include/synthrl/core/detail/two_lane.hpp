@@ -54,10 +54,8 @@ class EigenSingleThread {
 class TwoLane {
  public:
   /// A waiting side spins this long before sleeping: longer than the serial work between two
-  /// hand-overs (a CQL update's uneven last phase plus the next batch and noise: ~1 ms), so the
-  /// worker is awake when the next task comes. Waking a sleeping vCPU costs hundreds of us on a
-  /// VM: 2 ms made the CQL update 1.1x faster than 300 us (separate processes, alternated), and
-  /// 300 us the forward-dynamics step 1.1-1.2x faster than 50 us.
+  /// hand-overs, so the worker is awake when the next task comes (measurements:
+  /// benchmarks/README.md, "Two-lane speedup in one run").
   static constexpr int kSpinMicros = 2000;
   explicit TwoLane(int lanes = 2) : lanes_(lanes < 2 ? 1 : 2) {
     if (lanes_ == 2) worker_ = std::thread([this] { loop(); });
