@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds tests/robustness/fuzz_readers.cpp with clang's libFuzzer (ASan + UBSan) and fuzzes it
-# for SECONDS (default 60) from a seed corpus of the repository's own small files. Skips with a
-# message (exit 0) where clang++ cannot build libFuzzer targets.
+# for SECONDS (default 60) from a seed corpus of the repository's own small files. Where clang++
+# cannot build libFuzzer targets it skips with a message and exit 77 (ctest reports the test as
+# skipped), unless SYNTHRL_REQUIRE_FUZZ=1 (scripts/run-tests): then that is a failure.
 #   fuzz.sh [SECONDS]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -9,14 +10,22 @@ root=$(cd "$here/../.." && pwd)
 seconds=${1:-60}
 work=$(mktemp -d /tmp/synthrl-fuzz.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-if ! command -v clang++ >/dev/null; then echo "fuzz: skipped (no clang++)"; exit 0; fi
+skip() {
+  if [ "${SYNTHRL_REQUIRE_FUZZ:-0}" = 1 ]; then
+    echo "fuzz: FAILED: $1 (SYNTHRL_REQUIRE_FUZZ=1; scripts/install-deps installs clang and" \
+         "libclang-rt-14-dev)"
+    exit 1
+  fi
+  echo "fuzz: skipped ($1)"; exit 77
+}
+if ! command -v clang++ >/dev/null; then skip "no clang++"; fi
 flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
        -I"$root/include" -I"$root/apps/synthrl" -I/usr/include/eigen3
        $(pkg-config --cflags hdf5 2>/dev/null) -DSYNTHRL_HAVE_HDF5)
 if ! clang++ "${flags[@]}" "$here/fuzz_readers.cpp" -o "$work/fuzz_readers" \
      $(pkg-config --libs hdf5 2>/dev/null) 2> "$work/build.log"; then
   if grep -q "fuzzer" "$work/build.log" && ! grep -q "error: " "$work/build.log"; then
-    echo "fuzz: skipped (clang++ has no libFuzzer)"; exit 0
+    skip "clang++ has no libFuzzer"
   fi
   cat "$work/build.log"; echo "fuzz: the target does not build"; exit 1
 fi
