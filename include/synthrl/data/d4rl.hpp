@@ -57,9 +57,7 @@ inline Mat<float> read_d4rl_matrix(const h5::Group& root, const std::string& key
     fail<DataError>("read_d4rl", key + " rank", shape.size(),
                     std::string(allow_vector ? "1 or 2" : "2") + " ('" + ds.file() + "')");
   if (t != DType::Float32) notes.push_back(key + ": " + dtype_name(t) + " converted to float32");
-  Mat<float> m(static_cast<Index>(shape[0]), shape.size() == 2 ? static_cast<Index>(shape[1]) : 1);
-  ds.read_into(m.data(), static_cast<std::size_t>(m.size()));
-  return m;
+  return ds.read_matrix<float>();  // refuses sizes the file cannot hold
 }
 
 /// A per-step vector (N) or (N, 1) from `key`.

@@ -163,8 +163,7 @@ inline Dataset read_minari(const std::string& path) {
                         allow_vector ? "1 or 2" : "2");
       if (ds.dtype() != DType::Float32 && notes.size() < 16)
         notes.push_back(name + "/" + key + ": " + dtype_name(ds.dtype()) + " converted to float32");
-      Mat<float> m(static_cast<Index>(s[0]), s.size() == 2 ? static_cast<Index>(s[1]) : 1);
-      ds.read_into(m.data(), static_cast<std::size_t>(m.size()));
+      Mat<float> m = ds.read_matrix<float>();  // refuses sizes the file cannot hold
       return m;
     };
     auto vec = [&](const char* key) {
