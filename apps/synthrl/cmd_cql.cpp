@@ -57,6 +57,19 @@ std::vector<Index> parse_hidden(const std::string& cmd, const std::string& s) {
   return out;
 }
 
+// The critic of `pretrain cql` is refused as `train cql` refuses it (run_cql): at most 2^30
+// weights, so that no --hidden size reaches an allocation that could never succeed.
+void check_hidden_weights(const std::string& cmd, Index inputs, const std::string& text,
+                          const std::vector<Index>& hidden) {
+  long double weights = 0, in = static_cast<long double>(inputs);
+  for (const Index h : hidden) {
+    weights += in * static_cast<long double>(h);
+    in = static_cast<long double>(h);
+  }
+  if (!(weights <= static_cast<long double>(Index{1} << 30)))
+    bad(cmd, "--hidden", "'" + text + "'", "layer sizes with at most 2^30 weights per network");
+}
+
 bool ends_with(const std::string& s, const std::string& suf) {
   return s.size() >= suf.size() && s.compare(s.size() - suf.size(), suf.size(), suf) == 0;
 }
@@ -121,8 +134,11 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   // The index tables hold one vector per id: refuse sizes that could never be allocated.
   if (static_cast<long double>(S) * cfg.obs_dim + static_cast<long double>(A) * cfg.act_dim >
       static_cast<long double>(Index{1} << 30))
-    bad(cmd, "--states/--actions", std::to_string(S) + "/" + std::to_string(A),
-        "tables of at most 2^30 numbers (states x obs_dim + actions x act_dim)");
+    bad(cmd, "--states x --obs-dim + --actions x --act-dim",
+        std::to_string(S) + " x " + std::to_string(cfg.obs_dim) + " + " + std::to_string(A) +
+            " x " + std::to_string(cfg.act_dim),
+        "index tables of at most 2^30 numbers");
+  check_hidden_weights(cmd, cfg.obs_dim + cfg.act_dim, o.hidden, cfg.critic_hidden);
   const synthrl::IndexTables tables(S, A, cfg.obs_dim, cfg.act_dim, 0);
 
   synthrl::RunDir run(o.out, o.resume);
@@ -311,7 +327,7 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   tr->add_flag("--keep-optimizer", to->keep_optimizer, "With --init: keep the Q optimiser moments");
   tr->add_option("--updates", to->updates, "Updates")->capture_default_str()->check(CLI::NonNegativeNumber);
   tr->add_option("--eval-every", to->eval_every, "Updates between evaluations")->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--eval-episodes", to->eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::NonNegativeNumber);
+  tr->add_option("--eval-episodes", to->eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::Range(Index{0}, Index{1000000000}));
   tr->add_option("--batch", to->batch, "Batch size")->capture_default_str()->check(CLI::PositiveNumber);
   tr->add_option("--hidden", to->hidden, "Hidden sizes of critics and actor")->capture_default_str();
   tr->add_option("--cql-n-actions", to->n_actions, "Sampled actions of each kind")->capture_default_str()->check(CLI::PositiveNumber);

@@ -25,6 +25,28 @@ int lanes_of(int threads) {
   return threads >= 2 ? 2 : 1;
 }
 
+// The transformer sizes refused with the flags that set them (the library refuses the same
+// sizes in its own names, GptConfig::validate): --heads must divide --embed, and at most 2^30
+// block parameters (and, with --vocab, embedding parameters). `inner` 0: 4 x embed.
+void check_transformer_flags(const char* cmd, Index embed, Index heads, Index layers,
+                             Index inner = 0, Index vocab = 0, Index context = 0) {
+  const auto n = [](Index v) { return std::to_string(v); };
+  if (embed >= 1 && heads >= 1 && embed % heads != 0)
+    fail<InvalidArgument>(cmd, "--heads", n(heads), "a divisor of --embed " + n(embed));
+  const long double c = static_cast<long double>(embed),
+                    i = inner > 0 ? static_cast<long double>(inner) : 4.0L * c;
+  if (static_cast<long double>(layers) * (4.0L * c * c + 2.0L * c * i) > GptConfig::kMaxParameters)
+    fail<InvalidArgument>(cmd, "--layers x (4 --embed^2 + 2 --embed --inner)",
+                          n(layers) + " x (4 x " + n(embed) + "^2 + 2 x " + n(embed) + " x " +
+                              (inner > 0 ? n(inner) : "4 x " + n(embed)) + ")",
+                          "at most 2^30 transformer parameters");
+  const long double positions = static_cast<long double>(context > 0 ? context : 1);
+  if (vocab > 0 && (static_cast<long double>(vocab) + positions) * c > GptConfig::kMaxParameters)
+    fail<InvalidArgument>(cmd, "(--vocab + --context) x --embed",
+                          "(" + n(vocab) + " + " + n(context) + ") x " + n(embed),
+                          "at most 2^30 embedding parameters");
+}
+
 #ifdef SYNTHRL_HAVE_HDF5
 struct PretrainArgs {
   PretrainRunConfig run;
@@ -61,7 +83,8 @@ void setup(CLI::App& app, app::Context& ctx) {
       ->check(CLI::ExistingFile);
   pre->add_flag("--targets", p.csv_targets, "CSV holds input/target line pairs (identity, mapping)");
   pre->add_option("--states", pa->states, "Stream: vocabulary V")->check(CLI::PositiveNumber);
-  pre->add_option("--order", pa->order, "Stream: chain order n")->check(CLI::PositiveNumber);
+  pre->add_option("--order", pa->order, "Stream: chain order n (as `generate tokens`: at most 65536)")
+      ->check(CLI::Range(Index{1}, Index{65536}));
   pre->add_option("--temperature", pa->temperature, "Stream: softmax temperature")->check(CLI::PositiveNumber);
   pre->add_option("--streams", pa->streams, "Stream: reference worker streams W")->check(CLI::PositiveNumber);
   pre->add_option("--data-seed", pa->data_seed, "Stream: generator seed S0");
@@ -99,6 +122,8 @@ void setup(CLI::App& app, app::Context& ctx) {
   pre->add_flag("--resume", p.resume, "Continue the run in --out from its checkpoint");
   pre->callback([pa, &ctx] {
     PretrainRunConfig cfg = pa->run;
+    check_transformer_flags("pretrain gpt", cfg.lm.gpt.n_embd, cfg.lm.gpt.n_head,
+                            cfg.lm.gpt.n_layer, cfg.lm.gpt.n_inner, cfg.lm.vocab, cfg.context);
     if (cfg.data.empty() == pa->stream.empty())
       fail<InvalidArgument>("pretrain gpt", "data source", "--data and --stream both or neither",
                             "exactly one of --data FILE or --stream mc");
@@ -133,7 +158,8 @@ void setup(CLI::App& app, app::Context& ctx) {
       ->check(CLI::ExistingFile);
   tr->add_option("--updates", t.updates, "Optimiser updates")->check(CLI::PositiveNumber);
   tr->add_option("--eval-every", t.eval_every, "Updates between evaluations")->check(CLI::PositiveNumber);
-  tr->add_option("--eval-episodes", t.eval_episodes, "Episodes per evaluation")->check(CLI::PositiveNumber);
+  tr->add_option("--eval-episodes", t.eval_episodes, "Episodes per evaluation")
+      ->check(CLI::Range(Index{1}, Index{1000000000}));
   tr->add_option("--target", t.target, "Return to condition on (default: per environment)");
   tr->add_option("--rtg-scale", t.rtg_scale, "Return-to-go scale (default: per environment)")
       ->check(CLI::PositiveNumber);
@@ -157,6 +183,7 @@ void setup(CLI::App& app, app::Context& ctx) {
   tr->add_flag("--resume", t.resume, "Continue the run in --out from its checkpoint");
   tr->callback([ta, &ctx] {
     DtRunConfig cfg = ta->run;
+    check_transformer_flags("train dt", cfg.embed, cfg.heads, cfg.layers);
     if (ta->eps > 0) {
       cfg.train.eps = ta->eps;
       cfg.eps_set = true;

@@ -247,7 +247,8 @@ void run_transitions(const TransitionOpts& o, const synthrl::app::Context& ctx) 
   if (o.trajectories < 1) bad("--trajectories", std::to_string(o.trajectories), ">= 1");
   if (o.length < 1) bad("--length", std::to_string(o.length), ">= 1");
   if (static_cast<double>(o.trajectories) * static_cast<double>(o.length) > static_cast<double>(kI32))
-    bad("--trajectories", std::to_string(o.trajectories), "trajectories * length <= 2^31-1");
+    bad("--trajectories x --length", std::to_string(o.trajectories) + " x " + std::to_string(o.length),
+        "at most 2^31-1 steps");
   if (o.start != "fixed" && o.start != "random") bad("--start", "'" + o.start + "'", "fixed or random");
   if ((o.state_dim == 0) != (o.action_dim == 0) || o.state_dim < 0 || o.action_dim < 0)
     bad("--state-dim/--action-dim", std::to_string(o.state_dim) + "/" + std::to_string(o.action_dim),

@@ -105,7 +105,7 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   cmd->add_option("--baseline", o->baseline,
                   "Baseline variant of --stats and --table speed (default: the first without '+')");
   cmd->add_option("--bootstrap", o->resamples, "Bootstrap resamples of --stats (default 2000)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
   cmd->add_option("--seed", o->seed, "Seed of the --stats bootstrap (default 0)");
   cmd->add_option("--speed-baseline", o->speed_baseline, "Same as --table speed --baseline NAME");
   cmd->add_option("--speed-fraction", o->speed_fraction, "Fraction of the baseline's final score")
@@ -319,7 +319,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
                 "Instead: one panel, per variant the IQM over all datasets and runs at each update "
                 "with a 95% stratified-bootstrap CI band");
   cmd->add_option("--bootstrap", o->resamples, "Bootstrap resamples per --iqm point (default 2000)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(std::size_t{1}, std::size_t{10000000}));
   cmd->add_option("--seed", o->seed, "Seed of the --iqm bootstrap (default 0)");
   cmd->callback([o, &ctx] {
     namespace fs = std::filesystem;
