@@ -321,7 +321,9 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   auto to = std::make_shared<TrainOpts>();
   CLI::App* tr = synthrl::app::train_command(app)->add_subcommand(
       "cql", "SAC+CQL on an offline dataset, evaluated in the environment");
-  tr->add_option("--dataset", to->dataset, "D4RL/Minari dataset file")->required();
+  tr->add_option("--dataset", to->dataset, "D4RL/Minari dataset file")
+      ->required()
+      ->check(CLI::ExistingPath);
   tr->add_option("--env", to->env, "Environment (registry name or D4RL dataset name)")->required();
   tr->add_option("--init", to->init, "Pre-trained critics: RUN_DIR or RUN_DIR/checkpoint.h5");
   tr->add_flag("--keep-optimizer", to->keep_optimizer, "With --init: keep the Q optimiser moments");

@@ -116,7 +116,8 @@ void setup(CLI::App& parent, app::Context& ctx) {
       ->check(CLI::Range(Index{1}, Index{1000000000}))
       ->required();
   ro->add_option("--dataset", args->dataset,
-                 "DT runs: dataset for the state statistics (default: the run's own)");
+                 "DT runs: dataset for the state statistics (default: the run's own)")
+      ->check(CLI::ExistingPath);
   ro->add_option("--seed", args->seed, "Seed of resets and policy noise")->capture_default_str();
   ro->add_option("--noise", args->noise, "Gaussian action noise sigma (scripted/ARS policies)")
       ->check(CLI::NonNegativeNumber)

@@ -28,9 +28,12 @@ inline constexpr const char* kPolicyChoices =
 #ifdef SYNTHRL_HAVE_HDF5
 /// The run checkpoint a `--policy` value names, if it names one (a directory with
 /// checkpoint.h5 or a checkpoint file).
+/// A run directory's checkpoint is read as one, so that damage is the DataError or IoError
+/// naming it (exit 1), not an unknown --policy; a file is one only if it reads as a checkpoint.
 inline std::optional<CkptInfo> policy_checkpoint(const std::string& spec) {
-  std::filesystem::path p(spec);
-  if (std::filesystem::is_directory(p)) p /= "checkpoint.h5";
+  const std::filesystem::path p(spec);
+  if (std::filesystem::is_directory(p) && std::filesystem::is_regular_file(p / "checkpoint.h5"))
+    return inspect_checkpoint((p / "checkpoint.h5").string());
   if (!is_checkpoint_file(p.string())) return std::nullopt;
   return inspect_checkpoint(p.string());
 }

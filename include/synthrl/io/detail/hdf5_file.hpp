@@ -13,12 +13,17 @@ namespace synthrl::h5 {
 /// An HDF5 file: `open` (read-only or read-write) or `create` (atomic: temp file + commit()).
 class File {
  public:
-  /// Opens an existing file. IoError if it cannot be opened, DataError if it is not HDF5.
+  /// Opens an existing file. IoError if it cannot be opened, InvalidArgument if it is not a
+  /// regular file (a folder, FIFO or device: a FIFO would block, /dev/zero never end), DataError
+  /// if it is not HDF5.
   static File open(const std::string& path, bool writable = false) {
     detail::silence_errors();
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
+    if (!std::filesystem::exists(path, ec))
       throw IoError("h5::File::open: no such file '" + path + "'");
+    if (!std::filesystem::is_regular_file(path, ec))
+      throw InvalidArgument("h5::File::open: '" + path +
+                            "' is not a regular file (expected an HDF5 file)");
     if (H5Fis_hdf5(path.c_str()) <= 0) {
       detail::error_text();
       throw DataError("h5::File::open: not an HDF5 file '" + path + "'");
