@@ -2,6 +2,8 @@
 // (random, scripted experts for classic control, ARS linear policies for locomotion).
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <utility>
 
 #include "command.hpp"
 #include "synthrl/collect/collect.hpp"
@@ -39,6 +41,17 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
 #else
   check_outputs_not_inputs("synthrl collect", {{"--save-policy", a.save_policy}},
                            {{"--out", a.out}});
+  // Both outputs must be files that can be made, checked before the collection (which can take
+  // long); a policy that still cannot be written takes the dataset written before it away.
+  for (const auto& [flag, path] : {std::pair<std::string, std::string>{"--out", a.out},
+                                   {"--save-policy", a.save_policy}}) {
+    namespace fs = std::filesystem;
+    const fs::path p(path), dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+    std::error_code ec;
+    if (!path.empty() && (fs::is_directory(p, ec) || !fs::is_directory(dir, ec)))
+      fail<InvalidArgument>("synthrl collect", flag, "'" + path + "'",
+                            "a file name in an existing folder");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   CollectConfig cfg;
   cfg.kind = parse_dataset_kind(a.kind);
@@ -74,7 +87,15 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
     fail<InvalidArgument>("--save-policy", "policy", rep.kind + " data of " + name,
                           "an ARS-collected kind on a locomotion task");
   write_d4rl(a.out, d);
-  if (!a.save_policy.empty()) save_linear_policy(a.save_policy, *behaviour, name);
+  if (!a.save_policy.empty()) {
+    try {
+      save_linear_policy(a.save_policy, *behaviour, name);
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(a.out, ec);
+      throw;
+    }
+  }
   const auto num = [](double v) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
   };
