@@ -365,13 +365,9 @@ std::string render(const Analysis& r, const std::string& format) {
   return os.str();
 }
 
-// Grouped bars (weight, feature) per layer with gnuplot; data and script in <stem>_data/.
-void plot(const Analysis& r, const std::filesystem::path& out) {
-  namespace fs = std::filesystem;
-  const std::string term = app::gnuplot_terminal(out, 1000, 500, "analyze");
-  const fs::path dir = (out.parent_path().empty() ? fs::path(".") : out.parent_path()) /
-                       (out.stem().string() + "_data");
-  fs::create_directories(dir);
+// The data file and script of `plot` in `dir`, then gnuplot.
+void plot_into(const Analysis& r, const std::filesystem::path& out, const std::string& term,
+               const std::filesystem::path& dir) {
   std::ostringstream dat;
   dat << "# layer weight_cosine feature_cosine\n";
   for (const Row& x : r.rows)
@@ -395,6 +391,24 @@ void plot(const Analysis& r, const std::filesystem::path& out) {
      << " using 2:xtic(1) title 'weights', '' using 3 title 'features'\n";
   app::run_gnuplot(gp.str(), dir / "analysis.gp", out, "analyze");
 }
+
+// Grouped bars (weight, feature) per layer with gnuplot; data and script in <stem>_data/.
+void plot(const Analysis& r, const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  const std::string term = app::gnuplot_terminal(out, 1000, 500, "analyze");
+  const fs::path dir = (out.parent_path().empty() ? fs::path(".") : out.parent_path()) /
+                       (out.stem().string() + "_data");
+  // A failed plot leaves nothing behind: no image, and no data folder it created.
+  const bool new_dir = !fs::exists(dir);
+  try {
+    fs::create_directories(dir);
+    plot_into(r, out, term, dir);
+  } catch (...) {
+    std::error_code ec;
+    if (new_dir) fs::remove_all(dir, ec);
+    throw;
+  }
+}
 #endif
 
 void setup(CLI::App& parent, app::Context& ctx) {
@@ -409,7 +423,8 @@ void setup(CLI::App& parent, app::Context& ctx) {
   cmd->add_option("--after", a->after, "RUN_DIR/checkpoint.h5 of a train cql / train dt run")
       ->required();
   cmd->add_option("--dataset", a->dataset,
-                  "Offline dataset for feature similarities (D4RL/Minari)");
+                  "Offline dataset for feature similarities (D4RL/Minari)")
+      ->check(CLI::ExistingPath);
   cmd->add_option("--env", a->env, "Environment of the dataset (default: the --after run's)");
   cmd->add_option("--samples", a->samples, "Dataset rows (CQL) or windows (DT) for features")
       ->capture_default_str()

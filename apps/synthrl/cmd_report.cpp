@@ -64,7 +64,7 @@ std::string pick_baseline(std::vector<std::string> names, const std::string& cho
   return chosen;
 }
 
-void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
+void setup_report(CLI::App& parent, synthrl::app::Context& /*ctx: the table goes to stdout*/) {
   struct Opts {
     std::vector<std::string> dirs;
     std::string metric = "final", format = "markdown", table = "main", baseline, speed_baseline;
@@ -110,7 +110,7 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
   cmd->add_option("--speed-baseline", o->speed_baseline, "Same as --table speed --baseline NAME");
   cmd->add_option("--speed-fraction", o->speed_fraction, "Fraction of the baseline's final score")
       ->check(CLI::Range(0.0, 10.0));
-  cmd->callback([o, &ctx] {
+  cmd->callback([o] {
     using synthrl::InvalidArgument;
     if (!o->speed_baseline.empty()) {
       if (o->table != "main" && o->table != "speed")
@@ -149,7 +149,7 @@ void setup_report(CLI::App& parent, synthrl::app::Context& ctx) {
       else
         recs.push_back({r.dataset, r.variant_label(), r.seed, v.get<double>()});
     }
-    if (!skipped.empty() && !ctx.quiet)  // never silently: a run left out changes the table
+    if (!skipped.empty())  // never silently (a warning, also with --quiet): it changes the table
       std::cerr << "synthrl report: left out " << skipped.size() << " run(s) whose summary.json "
                 << "has no numeric \"" << o->metric << "\" (first: " << skipped.front() << ")\n";
     if (recs.empty())
@@ -347,7 +347,7 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
       }
       if (nan && with_nan++ == 0) first_nan = r.dir.string();
     }
-    if (!ctx.quiet && (without || with_nan))  // never silently: say what the figure lacks
+    if (without || with_nan)  // never silently (a warning, also with --quiet): what it lacks
       std::cerr << "synthrl plot: " << without << " run(s) without rows or column \"" << o->column
                 << "\" left out; " << with_nan << " run(s) with NaN values"
                 << (with_nan ? " (first: " + first_nan + ")" : std::string()) << "\n";
