@@ -23,10 +23,9 @@ class Dataset : public Object {
   [[nodiscard]] Type type() const { return Type(detail::Handle(H5Dget_type(h_.get()), H5Tclose)); }
   [[nodiscard]] Shape shape() const { return space().shape(); }
   [[nodiscard]] std::size_t rank() const { return shape().size(); }
-  /// Number of elements (1 for a scalar).
-  [[nodiscard]] std::size_t size() const {
-    return detail::checked_count(shape(), where("h5::Dataset::size"));
-  }
+  /// Number of elements (1 for a scalar). DataError for a count the file cannot hold, as the
+  /// reads refuse it, so that no caller sizes a buffer by a corrupt header first.
+  [[nodiscard]] std::size_t size() const { return checked_size("h5::Dataset::size", 1); }
   /// Stored dtype; DataError for unsupported types (compound, half floats, ...).
   [[nodiscard]] DType dtype() const {
     const Type t = type();
