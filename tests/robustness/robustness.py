@@ -1,24 +1,33 @@
 #!/usr/bin/env python3
 """Robustness suite of the `synthrl` program (ctest label `robustness`; contract in docs/cli.md).
 
-    robustness.py SYNTHRL [--quick] [--keep]
+    robustness.py SYNTHRL [--quick] [--keep] [--only PARTS] [--show N]
 
 Runs, two at a time:
-  corpus     mutants of every file kind the program reads (D4RL and Minari datasets,
-             checkpoint.h5, token and transition CSV/HDF5, sweep JSON, BPE vocab/merges): byte
-             flips, truncations, garbage, edited numbers and JSON values, and with h5py missing
-             keys, wrong dtypes and shapes, NaNs, huge claimed sizes, flips inside tensor data
-             (which must be refused: checkpoints carry checksums) and bad counters;
+  corpus     mutants of every file kind the program reads (D4RL and Minari datasets, Minari
+             metadata.json roots that are no object, checkpoint.h5, token and transition
+             CSV/HDF5, sweep JSON, BPE vocab/merges): byte flips, truncations, garbage, edited
+             numbers and JSON values, and with h5py missing keys, wrong dtypes and shapes, NaNs,
+             huge claimed sizes, flips inside tensor data (which must be refused by rollout,
+             resume, analyze and train cql --init: checkpoints carry checksums) and bad counters;
   flags      bad values ('', nan, -1, out of range, not a number) of every numeric flag of every
-             sub-command (exit 2), and huge sizes (no crash, no hang);
+             sub-command (exit 2 naming the flag), and huge values of every size-like flag (no
+             crash, no hang; a refusal names the flag or the size);
   resume     kill -9 at random moments then --resume, compared with an uninterrupted run (every
              column but seconds); --resume without a checkpoint (exit 2, progress.csv intact);
   disk-full  writes onto a small tmpfs (skipped with a message where it cannot be mounted);
-  safety     command injection through plot labels, plot --out, Slurm fields and sweep paths;
-             outputs that are inputs; sweep names that escape or collide.
-A case counts as a crash (signal, sanitizer report), a hang (timeout), a wrong exit code, or
-files left behind (temporary files, or outputs of a failed command). The last line is the
-report; the exit status is 1 when any count is not 0.
+  file-limit the same writes under a file-size limit (RLIMIT_FSIZE), which needs no mount;
+  io         FIFOs and /dev/zero as inputs, a full stdout, the exit status of corrupt data,
+             collect --save-policy that cannot save, failed plots, the runs report and plot
+             leave out;
+  safety     command injection through plot labels, plot --out, Slurm fields and sweep paths
+             (every #SBATCH value plain, the task logs in the sweep's folder); outputs that are
+             inputs; sweep names that escape or collide; overflowing sizes.
+A case counts as a crash (signal, sanitizer report), a hang (timeout), a wrong exit code (also:
+a failure whose message is not one line, or holds raw library text such as a JSON exception id
+or std::bad_alloc), or files left behind (temporary files, or outputs of a failed command). An
+error of the suite's own stops it. The last line is the report; the exit status is 1 when any
+count is not 0.
 """
 import argparse
 import concurrent.futures
@@ -27,6 +36,7 @@ import json
 import os
 import random
 import re
+import resource
 import shutil
 import signal
 import subprocess
@@ -37,13 +47,19 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TEXT_DATA = os.path.join(HERE, "..", "data", "text")
+# Text of a library, not of the program, in an error message: nlohmann::json's exception ids,
+# std::sto*, std:: and basic_string names, vector::max_size, a bare std::bad_alloc (out of
+# memory must name the size flag), HDF5's error stack, std::terminate.
+RAW = re.compile(r"\[json\.exception|\bsto(?:d|f|i|l|ll|ul|ull|ld)\b|\bstd::|basic_(?:string|ios)|"
+                 r"max_size\(\)|bad_alloc|HDF5-DIAG|terminate called|what\(\):|out of memory$")
 
 
 class Suite:
-    def __init__(self, binary, work, quick):
+    def __init__(self, binary, work, quick, show=40):
         self.bin = binary
         self.work = work
         self.quick = quick
+        self.show = show  # problems listed at the end
         self.lock = threading.Lock()
         self.counts = {"cases": 0, "crashes": 0, "hangs": 0, "wrong exit codes": 0,
                        "files left": 0}
@@ -60,11 +76,12 @@ class Suite:
     def record(self, case, kind, detail):
         with self.lock:
             self.counts[kind] += 1
-            if len(self.problems) < 40:
+            if len(self.problems) < self.show:
                 self.problems.append("%s: %s: %s" % (kind, case, detail))
 
-    def run(self, args, timeout=60, cwd=None, env=None):
-        """(exit status or 'hang', stdout, stderr) of `synthrl --quiet args`."""
+    def run(self, args, timeout=60, cwd=None, env=None, stdout=None, preexec=None):
+        """(exit status or 'hang', stdout, stderr) of `synthrl --quiet args`. `stdout`: a file
+        to write stdout to instead of capturing it; `preexec`: run in the child before exec."""
         env = dict(env if env is not None else os.environ)
         # A sanitizer build: HDF5's own leaks are not findings, and an allocation too big to
         # make fails as in a plain build (std::bad_alloc) instead of aborting.
@@ -73,18 +90,22 @@ class Suite:
                 HERE, "lsan.supp")
         env["ASAN_OPTIONS"] = env.get("ASAN_OPTIONS", "") + ":allocator_may_return_null=1"
         try:
-            p = subprocess.run([self.bin, "--quiet"] + args, capture_output=True, timeout=timeout,
-                               cwd=cwd, env=env, stdin=subprocess.DEVNULL)
-            return (p.returncode, p.stdout.decode(errors="replace"),
+            p = subprocess.run([self.bin, "--quiet"] + args, timeout=timeout, cwd=cwd, env=env,
+                               stdin=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               stdout=stdout if stdout is not None else subprocess.PIPE,
+                               preexec_fn=preexec)
+            return (p.returncode, (p.stdout or b"").decode(errors="replace"),
                     p.stderr.decode(errors="replace"))
         except subprocess.TimeoutExpired:
             return "hang", "", ""
 
     def case(self, name, args, allowed=(0, 1, 2), watch=(), absent=(), timeout=60, cwd=None,
-             one_line=True, env=None):
+             one_line=True, env=None, stdout=None, preexec=None):
         """Runs one case and counts it. `watch`: folders that must hold no temporary files
-        afterwards; `absent`: paths that must not exist after a failure."""
-        rc, out, err = self.run(args, timeout, cwd, env)
+        afterwards; `absent`: paths that must not exist after a failure. A failure must say
+        what was wrong in the program's words: on one line (unless one_line is False) and
+        without raw library text (RAW)."""
+        rc, out, err = self.run(args, timeout, cwd, env, stdout, preexec)
         with self.lock:
             self.counts["cases"] += 1
         if rc == "hang":
@@ -102,6 +123,9 @@ class Suite:
         elif rc != 0 and one_line and len(lines) != 1:
             self.record(name, "wrong exit codes",
                         "%d lines on stderr: %s" % (len(lines), err[-300:]))
+        elif rc != 0 and any(RAW.search(l) for l in lines):
+            self.record(name, "wrong exit codes",
+                        "raw library text on stderr: %s | %s" % (" ".join(args), err[-300:]))
         left = [os.path.join(d, f) for d in watch if os.path.isdir(d) for f in os.listdir(d)
                 if ".tmp-" in f or ".tmp." in f]
         if rc != 0:
@@ -266,8 +290,10 @@ def json_mutants(obj, rng, n):
     return out
 
 
-def h5py_mutants(path, rng, kind):
-    """Structural mutants written with h5py: (name, bytes, must_fail)."""
+def h5py_mutants(path, rng, kind, quick=False):
+    """Structural mutants written with h5py: (name, bytes, must_fail). `quick`: of a few
+    datasets spread over the file. An error of the suite's own (not h5py refusing an edit)
+    stops the suite."""
     import h5py
     import numpy as np
     out = []
@@ -279,7 +305,7 @@ def h5py_mutants(path, rng, kind):
             with h5py.File(tmp, "r+") as f:
                 if edit(f) is False:  # nothing to change in this dataset
                     return
-        except Exception:  # an edit h5py refuses is no mutant
+        except (OSError, KeyError):  # an edit h5py refuses is no mutant
             return
         with open(tmp, "rb") as fh:
             out.append((name, fh.read(), must_fail))
@@ -287,8 +313,8 @@ def h5py_mutants(path, rng, kind):
     names = []
     with h5py.File(path, "r") as f:
         f.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
-    if not rng:
-        names = names[:6]
+    if quick:
+        names = names[::max(1, len(names) // 6)]
     for n in names:
         variant("del:" + n, lambda f, n=n: f.__delitem__(n))
         variant("str:" + n, lambda f, n=n: (f.__delitem__(n), f.create_dataset(n, data="text")))
@@ -334,7 +360,7 @@ def h5py_mutants(path, rng, kind):
                 d = f[n]
                 off = d.id.get_offset()
                 if off is None or d.id.get_storage_size() == 0:
-                    raise ValueError("no contiguous data")
+                    return False  # no contiguous data
                 flip.at = off + rng.randrange(d.id.get_storage_size())
             flip.at = None
             variant("noop", flip)
@@ -369,7 +395,8 @@ def corpus(s, base, pool, rng):
         ("d4rl", base + "/d4rl.h5", "h5", ["info", "convert", "train"]),
         ("minari", base + "/minari/data/main_data.hdf5", "h5", ["minari"]),
         ("minari-json", base + "/minari/data/metadata.json", "json", ["minari"]),
-        ("checkpoint", base + "/cqlrun/checkpoint.h5", "h5", ["rollout", "resume"]),
+        ("checkpoint", base + "/cqlrun/checkpoint.h5", "h5", ["rollout", "resume", "analyze",
+                                                              "init"]),
         ("gpt-checkpoint", base + "/gptrun/checkpoint.h5", "h5", ["dt-init"]),
         ("tokens-csv", base + "/tok.csv", "text", ["gpt"]),
         ("tokens-h5", base + "/tok.h5", "h5", ["gpt"]),
@@ -395,14 +422,20 @@ def corpus(s, base, pool, rng):
                             for m, d in json_mutants(small, rng, n_text)]
             else:
                 mutants += [(m, d, False) for m, d in json_mutants(json.loads(data), rng, n_text)]
+            if kind == "minari-json":  # a root that is no object: refused or reported
+                mutants += [("root:" + r, r.encode(), False)
+                            for r in ("[]", "3", '"x"', "null", "true", "[{}]")]
         if fmt == "h5":
-            mutants += h5py_mutants(path, None if s.quick else rng,
-                                    "checkpoint" if "checkpoint" in kind else kind)
+            mutants += h5py_mutants(path, rng, "checkpoint" if "checkpoint" in kind else kind,
+                                    s.quick)
         for m, d, must_fail in mutants:
             for c in consumers:
                 if c in ("convert", "train", "resume", "dt-init") and m.startswith("bytes") and \
                         rng.random() < 0.6:
                     continue  # the slower consumers see a part of the byte mutants
+                if c in ("analyze", "init") and not m.startswith("dataflip") and \
+                        rng.random() < 0.7:
+                    continue  # and every flip inside tensor data, but a part of the others
                 submit("%s/%s/%s" % (kind, m, c), d, (kind, c), must_fail)
     for j in jobs:
         j.result()
@@ -417,6 +450,11 @@ def consume(s, name, data, consumer, must_fail):
         must_fail = must_fail and ":policy/" in what
     elif c == "dt-init":
         must_fail = must_fail and ":model/" in what
+    elif c == "analyze":  # every module of the run, none of its optimisers
+        must_fail = must_fail and any(":%s/" % m in what for m in (
+            "qf1", "qf2", "target_qf1", "target_qf2", "policy", "log_alpha"))
+    elif c == "init":  # --init --keep-optimizer: the critics and their optimiser
+        must_fail = must_fail and any(":%s/" % m in what for m in ("qf1", "qf2", "qf_opt"))
     d = s.fresh("corpus")
     base = os.path.join(s.work, "base")
     allowed = (1, 2) if must_fail else (0, 1, 2)
@@ -438,7 +476,14 @@ def consume(s, name, data, consumer, must_fail):
     elif kind.startswith("minari"):
         shutil.copytree(base + "/minari", d + "/m")
         put(d + "/m/data/" + ("metadata.json" if kind == "minari-json" else "main_data.hdf5"))
-        s.case(name, ["dataset", "info", d + "/m"], allowed, [d])
+        rc, out, _ = s.case(name, ["dataset", "info", d + "/m"], allowed, [d])
+        text = data.strip(b" \t\r\n")
+        if kind == "minari-json" and rc == 0 and not (text[:1] == b"{" and text[-1:] == b"}"):
+            # Kept verbatim, but a text that cannot be a JSON object (its root is not {...}) is
+            # reported among the problems (docs/datasets.md).
+            problems = json.loads(out).get("problems", [])
+            s.expect(name + "/reported", any("metadata.json" in p for p in problems),
+                     "a metadata.json that is no JSON object is not reported: %s" % problems)
     elif kind == "checkpoint":
         shutil.copytree(base + "/cqlrun", d + "/run")
         os.remove(d + "/run/summary.json")  # a run to resume
@@ -446,6 +491,12 @@ def consume(s, name, data, consumer, must_fail):
         if c == "rollout":
             s.case(name, ["env", "rollout", "--env", "pendulum", "--policy", d + "/run",
                           "--episodes", "1"], allowed, [d])
+        elif c == "analyze":
+            s.case(name, ["analyze", "--before", "init", "--after", d + "/run"], allowed, [d])
+        elif c == "init":
+            s.case(name, cql_args(base + "/d4rl.h5", d + "/new", 2,
+                                  ["--init", d + "/run", "--keep-optimizer", "--eval-episodes",
+                                   "0"]), allowed, [d, d + "/new"], [d + "/new/summary.json"])
         else:
             s.case(name, cql_args(base + "/d4rl.h5", d + "/run", 6, ["--resume"]), allowed,
                    [d + "/run"], [d + "/run/summary.json"])
@@ -474,7 +525,7 @@ def consume(s, name, data, consumer, must_fail):
             rc, _, _ = s.case(name, ["sweep", f, "--slurm", d + "/job.sbatch"], allowed, [d],
                               [d + "/job.sbatch"])
             if rc == 0:
-                check_script(s, name, d + "/job.sbatch", d)
+                check_script(s, name, d + "/job.sbatch", d, sweep_logs(data, d))
     else:  # BPE files
         vocab, merges = os.path.join(TEXT_DATA, "vocab.json"), os.path.join(TEXT_DATA, "merges.txt")
         if kind == "bpe-vocab":
@@ -488,9 +539,39 @@ def consume(s, name, data, consumer, must_fail):
     shutil.rmtree(d, ignore_errors=True)
 
 
-def check_script(s, name, script, folder):
+def sweep_logs(data, folder):
+    """The task log folder of the sweep file `data` in `folder`: <out>/slurm, or None."""
+    try:
+        out = json.loads(data).get("out", "runs")
+    except (ValueError, AttributeError):
+        return None
+    if not isinstance(out, str) or not out or "\0" in out:
+        return None
+    return os.path.normpath(os.path.join(folder, out, "slurm"))
+
+
+def check_script(s, name, script, folder, log_dir=None):
     """A written Slurm script must parse, and running it (array task 999, which the sweep
-    refuses) must reach the program without running anything else."""
+    refuses) must reach the program without running anything else. sbatch reads the #SBATCH
+    lines itself, without a shell: every one must be `#SBATCH --key=value` with a plain value
+    (no whitespace, '$', backquote, quote or backslash), and every line before the first
+    command a comment (a newline in a field would start a command). `log_dir`: the folder the
+    task logs must go to (the sweep's out/slurm, as written): named by --output, or opened by
+    the script (then running it creates the task's log there)."""
+    with open(script, errors="surrogateescape") as fh:
+        text = fh.read()
+    header = text.split("\nset -euo pipefail\n")[0].split("\n")
+    output = None
+    for line in header:
+        if not line.startswith("#SBATCH"):
+            s.expect(name + "/header", line.startswith("#"),
+                     "a command among the #SBATCH lines: %r" % line)
+            continue
+        m = re.fullmatch(r"#SBATCH --([a-z-]+)=([^\s$`'\"\\]+)", line)
+        s.expect(name + "/sbatch plain", m is not None, "#SBATCH line not plain: %r" % line)
+        if m and m.group(1) == "output":
+            output = m.group(2)
+    s.expect(name + "/sbatch output", output is not None, "no #SBATCH --output line")
     p = subprocess.run(["bash", "-n", script], capture_output=True)
     s.expect(name + "/bash-n", p.returncode == 0, "bash -n: " + p.stderr.decode()[-200:])
     env = dict(os.environ, SLURM_ARRAY_TASK_ID="999", SLURM_ARRAY_JOB_ID="1",
@@ -504,6 +585,12 @@ def check_script(s, name, script, folder):
                    for r, _, fs in os.walk(folder) for f in fs if f.endswith(".log"))
     s.expect(name + "/run", p.returncode == 2 or "--cell" in logs,
              "script exit %d: %s %s" % (p.returncode, p.stderr.decode()[-200:], logs[-200:]))
+    if log_dir is not None and output is not None:
+        ok = os.path.dirname(output) == log_dir if output != "/dev/null" else \
+            os.path.isfile(os.path.join(log_dir, "1_999.log"))
+        held = sorted(os.listdir(log_dir)) if os.path.isdir(log_dir) else "no folder"
+        s.expect(name + "/logs", ok, "task logs not in %r (--output=%s, %s)" %
+                 (log_dir, output, held))
 
 
 # ---------------------------------------------------------------- flags
@@ -553,41 +640,89 @@ def numeric_flags(s, words):
 BAD = {"INT": ["", "nan", "abc", "99999999999999999999", "1.5", "0x10"],
        "UINT": ["", "nan", "abc", "-1", "99999999999999999999", "18446744073709551616", "1.5"],
        "FLOAT": ["", "nan", "-nan", "abc", "1,5"]}
-# Sizes that allocate: refused or out of memory with a clear line, never a crash or a hang.
-HUGE = {("train", "cql"): ["--batch", "--cql-n-actions"], ("train", "dt"): ["--embed", "--heads",
-        "--context", "--batch"], ("pretrain", "gpt"): ["--embed", "--batch", "--heads", "--layers"],
-        ("pretrain", "cql"): ["--batch", "--states", "--actions"],
-        ("generate", "tokens"): ["--states", "--order", "--streams", "--length"],
-        ("generate", "transitions"): ["--states", "--actions", "--length"]}
+# Every size-like flag of every command (`synthrl <cmd> --help`): a huge value is refused or
+# runs out of memory with one clear line naming the flag or the size, never a crash or a hang
+# (a flag that only caps or budgets, as --samples or --cache-mb, may take it and succeed).
+# (words, extra arguments replacing the base's values, flags)
+HUGE_VALUES = ("9223372036854775807", "4294967296")
+
+
+def huge_cases(s):
+    b = os.path.join(s.work, "base")
+    return [
+        (("generate", "tokens"), [], ["--states", "--length", "--sequences", "--streams",
+                                      "--batch", "--target-states", "--threads", "--cache-mb"]),
+        (("generate", "tokens"), ["--scheme", "mc"], ["--order"]),
+        (("generate", "transitions"), [], ["--states", "--actions", "--trajectories", "--length",
+                                           "--threads", "--cache-mb"]),
+        (("generate", "transitions"), ["--out", "{d}/x.h5"], ["--state-dim", "--action-dim"]),
+        (("env", "rollout"), [], ["--episodes"]),
+        (("collect",), [], ["--transitions", "--threads", "--directions", "--top"]),
+        (("pretrain", "gpt"), [], ["--batch", "--context", "--layers", "--embed", "--heads",
+                                   "--inner", "--vocab", "--holdout", "--threads"]),
+        (("pretrain", "gpt"), ["--data", None, "--stream", "mc", "--states", "5", "--order", "1",
+                               "--context", "8"], ["--states", "--order", "--streams"]),
+        (("pretrain", "cql"), [], ["--obs-dim", "--act-dim", "--states", "--actions", "--batch",
+                                   "--hidden", "--threads"]),
+        (("train", "dt"), [], ["--batch", "--context", "--embed", "--layers", "--heads",
+                               "--eval-episodes", "--threads"]),
+        (("train", "cql"), [], ["--batch", "--hidden", "--cql-n-actions", "--eval-episodes",
+                                "--threads"]),
+        (("analyze",), ["--dataset", b + "/d4rl.h5"], ["--samples"]),
+        (("demo",), [], ["--transitions", "--seeds"]),
+        (("sweep",), [], ["--jobs", "--threads"]),
+        (("report",), ["--stats", True], ["--bootstrap"]),
+        (("plot",), ["--iqm", True], ["--bootstrap"]),
+    ]
+
+
+def with_values(args, extra):
+    """`args` with each flag of `extra` (flag, value, flag, value, ...) given its value there
+    (appended when absent; a value None drops the flag and its value, True adds a bare flag)."""
+    args = list(args)
+    for i in range(0, len(extra), 2):
+        flag, value = extra[i], extra[i + 1]
+        if value is True:
+            args.append(flag)
+        elif flag in args:
+            k = args.index(flag)
+            if value is None:
+                del args[k:k + 2]
+            else:
+                args[k + 1] = value
+        elif value is not None:
+            args += [flag, value]
+    return args
 
 
 def flags(s, pool):
     jobs = []
-    for words, base in leaf_commands(s).items():
+    leaves = leaf_commands(s)
+    for words, base in leaves.items():
         found = numeric_flags(s, words)
         for k, (flag, typ) in enumerate(found):
             for value in [BAD[typ][k % len(BAD[typ])]] if s.quick else BAD[typ]:
                 jobs.append(pool.submit(flag_case, s, words, base, flag, value, (2,)))
-        for flag in HUGE.get(words, []):
-            for value in ("9223372036854775807", "4294967296"):
-                jobs.append(pool.submit(flag_case, s, words, base, flag, value, (1, 2)))
+    for words, extra, names in huge_cases(s):
+        base = with_values(leaves[words], extra)
+        for flag in names:
+            for value in HUGE_VALUES:
+                jobs.append(pool.submit(flag_case, s, words, base, flag, value, (0, 1, 2)))
     for j in jobs:
         j.result()
 
 
 def flag_case(s, words, base, flag, value, allowed):
     d = s.fresh("flags")
-    args = list(words) + [a.replace("{d}", d) for a in base]
-    if flag in args:  # replace the base's value
-        i = args.index(flag)
-        args[i + 1] = value
-    else:
-        args += [flag, value]
+    args = list(words) + with_values([a.replace("{d}", d) for a in base], [flag, value])
     rc, _, err = s.case("flags/%s %s '%s'" % (" ".join(words), flag, value), args, allowed, [d],
                         timeout=120)
     if rc == 2 and allowed == (2,) and flag not in err:
         s.record("flags/%s %s" % (" ".join(words), flag), "wrong exit codes",
                  "the message does not name the flag: " + err.strip())
+    if rc in (1, 2) and value in HUGE_VALUES and flag not in err and value not in err:
+        s.record("flags/%s %s %s" % (" ".join(words), flag, value), "wrong exit codes",
+                 "a huge size refused without naming the flag or the size: " + err.strip())
     shutil.rmtree(d, ignore_errors=True)
 
 
@@ -692,12 +827,206 @@ def disk_full(s, base):
                 except OSError:
                     pass
             watch = [mnt] + [os.path.join(mnt, x) for x in ("p", "dt", "cql", "m", "m/data")]
-            s.case("disk-full/" + " ".join(args[:2]), args, (1,), watch)
+            s.case("disk-full/" + " ".join(args[:2]), args, (1,), watch,
+                   one_line=args[0] != "plot")  # plot warns of base's runs without scores
             for x in os.listdir(mnt):
                 x = os.path.join(mnt, x)
                 shutil.rmtree(x) if os.path.isdir(x) else os.remove(x)
     finally:
         subprocess.run(["umount", mnt])
+
+
+# ---------------------------------------------------------------- file-size limit
+
+def file_limit(s, base):
+    """A full disk wherever the suite runs: a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored)
+    makes every write beyond 16 KiB fail with EFBIG, as a full disk fails it with ENOSPC. Each
+    command must fail with one line naming the file, without a crash and without its output or
+    a temporary file left behind."""
+    d = s.fresh("file-limit")
+    limit = 16 * 1024
+
+    def preexec():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    run = ["summary.json", "checkpoint.h5"]
+    cases = [
+        (["collect", "--env", "pendulum", "--kind", "random", "--transitions", "4000",
+          "--out", d + "/c.h5"], ["c.h5"], (1,)),
+        (["generate", "tokens", "--scheme", "iid", "--states", "50", "--length", "100",
+          "--sequences", "2000", "--out", d + "/x.h5"], ["x.h5"], (1,)),
+        (["generate", "tokens", "--scheme", "iid", "--states", "50", "--length", "100",
+          "--sequences", "2000", "--out", d + "/x.csv"], ["x.csv"], (1,)),
+        (["generate", "transitions", "--scheme", "iid", "--states", "5", "--actions", "5",
+          "--trajectories", "100", "--length", "100", "--state-dim", "4", "--action-dim", "2",
+          "--out", d + "/t.h5"], ["t.h5"], (1,)),
+        (["dataset", "convert", base + "/d4rl.h5", d + "/m"],
+         ["m/data/main_data.hdf5", "m/data/metadata.json"], (1,)),
+        (["dataset", "convert", base + "/minari", d + "/d.hdf5"], ["d.hdf5"], (1,)),
+        (["pretrain", "gpt", "--data", base + "/tok.csv", "--batch", "2", "--embed", "64",
+          "--layers", "2", "--updates", "4", "--log-every", "2", "--out", d + "/p"],
+         ["p/" + f for f in run], (1,)),
+        (["train", "dt", "--dataset", base + "/d4rl.h5", "--env", "pendulum", "--updates", "2",
+          "--eval-every", "2", "--eval-episodes", "1", "--batch", "4", "--embed", "64",
+          "--out", d + "/dt"], ["dt/" + f for f in run], (1,)),
+        (["train", "cql", "--dataset", base + "/d4rl.h5", "--env", "pendulum", "--updates", "2",
+          "--eval-every", "2", "--eval-episodes", "1", "--batch", "8", "--hidden", "64,64",
+          "--threads", "1", "--out", d + "/cql"], ["cql/" + f for f in run], (1,)),
+        (["pretrain", "cql", "--data", base + "/tr.csv", "--obs-dim", "2", "--act-dim", "1",
+          "--updates", "2", "--batch", "4", "--hidden", "64,64", "--threads", "1",
+          "--out", d + "/pc"], ["pc/" + f for f in run], (1,)),
+        # gnuplot runs under the same limit; the figure may or may not fit.
+        (["plot", base, "--out", d + "/fig.svg"], ["fig.svg", "fig_data"], (0, 1)),
+    ]
+    for args, outputs, allowed in cases:
+        name = "file-limit/" + " ".join(args[:2])
+        watch = [d] + [os.path.join(d, x) for x in ("p", "dt", "cql", "pc", "m", "m/data")]
+        rc, _, err = s.case(name, args, allowed, watch, [os.path.join(d, o) for o in outputs],
+                            preexec=preexec)
+        if rc == 1:
+            s.expect(name + "/names the file", d in err, "the message names no file: " + err)
+        for x in os.listdir(d):
+            x = os.path.join(d, x)
+            shutil.rmtree(x) if os.path.isdir(x) else os.remove(x)
+    shutil.rmtree(d, ignore_errors=True)
+
+
+# ---------------------------------------------------------------- inputs and outputs
+
+def inputs_outputs(s, base):
+    """Inputs that are no regular files, a full stdout, the exit status of corrupt data, outputs
+    of a command that refuses or fails (collect --save-policy, plot), and what report and plot
+    say about the runs they leave out."""
+    d = s.fresh("io")
+    text = os.path.join(TEXT_DATA, "sample.txt")
+    vocab, merges = os.path.join(TEXT_DATA, "vocab.json"), os.path.join(TEXT_DATA, "merges.txt")
+
+    def gpt(data, *extra):
+        return ["pretrain", "gpt", "--data", data, "--batch", "2", "--embed", "8", "--layers", "1",
+                "--updates", "1", "--out", d + "/g"] + list(extra)
+    # A FIFO would block its reader, /dev/zero never ends: refused at once (exit 2).
+    fifo = d + "/fifo"
+    os.mkfifo(fifo)
+    for name, args in [
+            ("fifo sweep", ["sweep", fifo, "--dry-run"]),
+            ("fifo --bpe-vocab", gpt(text, "--text", "--bpe-vocab", fifo, "--bpe-merges", merges,
+                                     "--context", "16")),
+            ("fifo --bpe-merges", gpt(text, "--text", "--bpe-vocab", vocab, "--bpe-merges", fifo,
+                                      "--context", "16")),
+            ("fifo --data", gpt(fifo)),
+            ("fifo dataset", ["dataset", "info", fifo]),
+            ("fifo --dataset", cql_args(fifo, d + "/r", 2)),
+            ("fifo --init", cql_args(base + "/d4rl.h5", d + "/r", 2, ["--init", fifo])),
+            ("zero sweep", ["sweep", "/dev/zero", "--dry-run"]),
+            ("zero --data", gpt("/dev/zero")),
+            ("zero --data --text", gpt("/dev/zero", "--text")),
+            ("zero transitions", ["pretrain", "cql", "--data", "/dev/zero", "--obs-dim", "2",
+                                  "--act-dim", "1", "--updates", "1", "--out", d + "/c"]),
+            ("zero dataset info", ["dataset", "info", "/dev/zero"]),
+            ("zero convert", ["dataset", "convert", "/dev/zero", d + "/m"]),
+            ("zero --dataset", cql_args("/dev/zero", d + "/r", 2)),
+            ("zero --init", cql_args(base + "/d4rl.h5", d + "/r", 2, ["--init", "/dev/zero"])),
+            ("zero dt --init", ["train", "dt", "--dataset", base + "/d4rl.h5", "--env", "pendulum",
+                                "--init", "/dev/zero", "--updates", "2", "--out", d + "/r"]),
+            ("fifo --policy", ["env", "rollout", "--env", "pendulum", "--episodes", "1",
+                               "--policy", fifo]),
+            ("zero --policy", ["env", "rollout", "--env", "pendulum", "--episodes", "1",
+                               "--policy", "/dev/zero"]),
+            ("zero --before", ["analyze", "--before", "/dev/zero", "--after", base + "/cqlrun"]),
+            ("zero analyze --dataset", ["analyze", "--before", "init", "--after",
+                                        base + "/cqlrun", "--dataset", "/dev/zero"]),
+            ("zero report", ["report", "/dev/zero"])]:
+        s.case("input/" + name, args, (2,), [d], [d + "/r/summary.json"], timeout=30)
+    # A result that cannot be written to stdout is a failure (exit 1).
+    for name, args in [("version", ["version"]), ("env list", ["env", "list"]),
+                       ("report", ["report", base]),
+                       ("dataset info", ["dataset", "info", base + "/d4rl.h5"]),
+                       ("generate", ["generate", "tokens", "--scheme", "iid", "--states", "5",
+                                     "--length", "4", "--sequences", "8", "--out", d + "/t.csv"])]:
+        with open("/dev/full", "w") as full:  # (report warns of base's pre-training runs)
+            s.case("stdout full/" + name, args, (1,), [d], stdout=full, one_line=name != "report")
+    # Corrupt data is a runtime failure: exit 1 (docs/cli.md, README "Errors").
+    with open(base + "/d4rl.h5", "rb") as f:
+        h5 = f.read()
+    with open(d + "/trunc.h5", "wb") as f:
+        f.write(h5[:len(h5) // 2])
+    with open(d + "/garbage.h5", "wb") as f:
+        f.write(bytes(random.Random(1).randrange(256) for _ in range(4096)))
+    shutil.copytree(base + "/cqlrun", d + "/badrun")
+    with open(base + "/cqlrun/checkpoint.h5", "rb") as f:
+        ck = f.read()
+    with open(d + "/badrun/checkpoint.h5", "wb") as f:
+        f.write(ck[:len(ck) // 2])
+    with open(d + "/bad.csv", "w") as f:
+        f.write("1,2,3\n4,x,6\n")
+    for name, args in [("dataset info truncated", ["dataset", "info", d + "/trunc.h5"]),
+                       ("dataset info not HDF5", ["dataset", "info", d + "/garbage.h5"]),
+                       ("train truncated", cql_args(d + "/trunc.h5", d + "/r", 2)),
+                       ("convert truncated", ["dataset", "convert", d + "/trunc.h5", d + "/m"]),
+                       ("rollout checkpoint", ["env", "rollout", "--env", "pendulum",
+                                               "--episodes", "1", "--policy", d + "/badrun"]),
+                       ("--init checkpoint", cql_args(base + "/d4rl.h5", d + "/r", 2,
+                                                      ["--init", d + "/badrun"])),
+                       ("tokens csv", gpt(d + "/bad.csv"))]:
+        s.case("corrupt data/" + name, args, (1,), [d], [d + "/r/summary.json", d + "/m"],
+               one_line=name not in ("dataset info truncated", "dataset info not HDF5"))
+    # collect --save-policy that cannot be saved: refused before anything is written.
+    out = d + "/c.h5"
+    for name, extra in [("random kind", ["--kind", "random", "--save-policy", d + "/p.txt"]),
+                        ("folder missing", ["--kind", "medium", "--save-policy",
+                                            d + "/no/p.txt"]),
+                        ("a folder", ["--kind", "medium", "--save-policy", d]),
+                        ("out folder missing", ["--kind", "medium", "--out", d + "/no/c.h5",
+                                                "--save-policy", d + "/p.txt"])]:
+        s.case("collect --save-policy/" + name, ["collect", "--env", "hopper", "--transitions",
+                                                 "200", "--max-iterations", "1",
+                                                 "--max-seconds", "5", "--out", out] + extra,
+               (2,), [d], [out, d + "/p.txt", d + "/no"])
+    # A failed plot leaves no image, no temporary image and no data folder.
+    runs = d + "/runs"
+    shutil.copytree(base + "/cqlrun", runs + "/r")
+    s.case("plot failed/no gnuplot", ["plot", runs, "--out", d + "/a.svg"], (1,), [d],
+           [d + "/a.svg", d + "/a_data"], env=dict(os.environ, PATH="/nonexistent"))
+    s.case("plot failed/iqm no gnuplot", ["plot", runs, "--iqm", "--bootstrap", "10", "--out",
+                                          d + "/b.png"], (1,), [d],
+           [d + "/b.png", d + "/b_data"], env=dict(os.environ, PATH="/nonexistent"))
+    os.makedirs(d + "/c.svg")  # the image cannot take the place of a folder
+    s.case("plot failed/out is a folder", ["plot", runs, "--out", d + "/c.svg"], (1, 2), [d],
+           [d + "/c_data"])
+    s.case("plot failed/analyze --plot", ["analyze", "--before", "init", "--after", runs + "/r",
+                                          "--plot", d + "/e.svg"], (1,), [d],
+           [d + "/e.svg", d + "/e_data"], env=dict(os.environ, PATH="/nonexistent"))
+    # report and plot say which runs they leave out, on stderr (also with --quiet).
+    notes = d + "/notes"
+    for r in ("good", "textfinal", "empty", "nan"):
+        shutil.copytree(base + "/cqlrun", notes + "/" + r)
+    with open(notes + "/textfinal/summary.json") as f:
+        j = json.load(f)
+    j["final"] = "n/a"
+    with open(notes + "/textfinal/summary.json", "w") as f:
+        json.dump(j, f)
+    open(notes + "/empty/progress.csv", "w").close()
+    with open(notes + "/nan/progress.csv") as f:
+        rows = f.read().splitlines()
+    rows[1] = ",".join(rows[1].split(",")[:-1] + ["nan"])  # normalized_score is the last column
+    with open(notes + "/nan/progress.csv", "w") as f:
+        f.write("\n".join(rows) + "\n")
+    rc, _, err = s.case("notes/report", ["report", notes], (0,), [notes])
+    s.expect("notes/report/left out", re.search(r"left out 1 run.*textfinal", err) is not None,
+             "report does not say it left out the run with a non-numeric final: %r" % err)
+    rc, _, err = s.case("notes/report none", ["report", notes + "/textfinal"], (1,), [notes],
+                        one_line=False)
+    s.expect("notes/report none/left out", "left out 1 run" in err,
+             "report does not say it left out the run: %r" % err)
+    rc, _, err = s.case("notes/plot", ["plot", notes, "--out", d + "/n.svg"], (0,), [d, notes])
+    s.expect("notes/plot/left out", re.search(r"\b1 run\(s\) without rows", err) is not None and
+             re.search(r"\b1 run\(s\) with NaN", err) is not None,
+             "plot does not count the empty and the NaN run: %r" % err)
+    rc, _, err = s.case("notes/plot only empty", ["plot", notes + "/empty", "--out", d + "/o.svg"],
+                        (1,), [d], [d + "/o.svg", d + "/o_data"], one_line=False)
+    s.expect("notes/plot only empty/says", "left out" in err and "no progress.csv" in err,
+             "plot of an empty run: %r" % err)
+    shutil.rmtree(d, ignore_errors=True)
 
 
 # ---------------------------------------------------------------- safety
@@ -748,7 +1077,8 @@ def safety(s, base):
         rc, _, _ = s.case("inject/slurm " + name, ["sweep", f, "--slurm", script], allowed, [d],
                           [script])
         if rc == 0:
-            check_script(s, "inject/slurm " + name, script, d)
+            check_script(s, "inject/slurm " + name, script, d,
+                         os.path.normpath(os.path.join(d, j["out"], "slurm")))
             os.remove(script)
         s.no_file("inject/slurm %s/no X" % name, marker, "the script ran it")
     # Outputs that are inputs (also through links): refused, the input unchanged.
@@ -834,12 +1164,15 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer mutants and bad values")
     ap.add_argument("--keep", action="store_true", help="keep the work folder")
     ap.add_argument("--seed", type=int, default=20)
-    ap.add_argument("--only", default="", help="comma-separated parts to run")
+    ap.add_argument("--only", default="", help="comma-separated parts to run: corpus, flags, "
+                    "resume, disk-full, file-limit, io, safety")
+    ap.add_argument("--show", type=int, default=40, help="problems listed (default 40)")
     a = ap.parse_args()
     work = tempfile.mkdtemp(prefix="synthrl-robustness.")
-    s = Suite(os.path.abspath(a.synthrl), work, a.quick)
+    s = Suite(os.path.abspath(a.synthrl), work, a.quick, a.show)
     t0 = time.time()
-    parts = a.only.split(",") if a.only else ["corpus", "flags", "resume", "disk-full", "safety"]
+    parts = a.only.split(",") if a.only else ["corpus", "flags", "resume", "disk-full",
+                                               "file-limit", "io", "safety"]
     try:
         base = make_base(s)
         rng = random.Random(a.seed)
@@ -850,6 +1183,10 @@ def main():
                 resume(s, base, rng)
             if "disk-full" in parts:
                 disk_full(s, base)
+            if "file-limit" in parts:
+                file_limit(s, base)
+            if "io" in parts:
+                inputs_outputs(s, base)
             if "flags" in parts:
                 flags(s, pool)
             if "corpus" in parts:
