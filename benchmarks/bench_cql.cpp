@@ -12,7 +12,8 @@
 //                                  setting, one thread) ran 23.4/s: 4.76x in the same run
 //   BM_ForwardDynamics_Step/1/256  1.88-2.08 ms (481-531/s)
 //   BM_ForwardDynamics_Step/2/256  0.90-0.97 ms (1028-1108/s: 100k pre-training updates in
-//                                  90-97 s; target 120 s). Same run as PyTorch: 1261 vs 285/s = 4.4x
+//                                  90-97 s; target 120 s). Same run as PyTorch: 1261 vs 285/s
+//                                  = 4.4x
 //   BM_CqlUpdate_LaneSpeedup, BM_ForwardDynamics_LaneSpeedup: one-lane, two-lane and paired
 //   one-lane copies in one run (lane_speedup.hpp); counters speedup (target >= 1.7), ceiling (two
 //   independent copies on the two cores) and of_ceiling. At 09:48 UTC: CQL 1.89-1.94 (ceiling
@@ -35,10 +36,10 @@
 #include <optional>
 #include <vector>
 
-#include "synthrl/algo/cql/learner.hpp"
-#include "synthrl/algo/pretrain/forward_dynamics.hpp"
 #include "fma_peak.hpp"
 #include "lane_speedup.hpp"
+#include "synthrl/algo/cql/learner.hpp"
+#include "synthrl/algo/pretrain/forward_dynamics.hpp"
 
 using namespace synthrl;
 
@@ -80,8 +81,10 @@ struct CqlUpdateCase {
 
 template <class T>
 bool same_learners(CqlLearner<T>& a, CqlLearner<T>& b) {
-  return bench::same_params<T>(a.critic(0), b.critic(0)) && bench::same_params<T>(a.critic(1), b.critic(1)) &&
-         bench::same_params<T>(a.actor(), b.actor()) && bench::same_params<T>(a.log_alpha(), b.log_alpha());
+  return bench::same_params<T>(a.critic(0), b.critic(0)) &&
+         bench::same_params<T>(a.critic(1), b.critic(1)) &&
+         bench::same_params<T>(a.actor(), b.actor()) &&
+         bench::same_params<T>(a.log_alpha(), b.log_alpha());
 }
 
 void BM_CqlUpdate_Step(benchmark::State& state) {
@@ -89,7 +92,11 @@ void BM_CqlUpdate_Step(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(c.step());
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_CqlUpdate_Step)->Args({1, 256})->Args({2, 256})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CqlUpdate_Step)
+    ->Args({1, 256})
+    ->Args({2, 256})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Forward-dynamics pre-training of a learner's critics on a synthetic MDP's 100k transitions.
 struct ForwardDynamicsCase {
@@ -122,7 +129,11 @@ void BM_ForwardDynamics_Step(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(c.step());
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_ForwardDynamics_Step)->Args({1, 256})->Args({2, 256})->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_ForwardDynamics_Step)
+    ->Args({1, 256})
+    ->Args({2, 256})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 // One- and two-lane copies and a pair of one-lane copies in one run (lane_speedup.hpp):
 // counters speedup, ceiling and of_ceiling.
@@ -131,7 +142,8 @@ void BM_CqlUpdate_LaneSpeedup(benchmark::State& state) {
   CqlUpdateCase one(paper_config(1, 256)), other(paper_config(1, 256)), two(paper_config(2, 256));
   bench::lane_speedup(
       state, 8, [&] { benchmark::DoNotOptimize(one.step()); },
-      [&] { benchmark::DoNotOptimize(other.step()); }, [&] { benchmark::DoNotOptimize(two.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); },
+      [&] { benchmark::DoNotOptimize(two.step()); },
       [&] { return same_learners(other.learner, two.learner); });
 }
 BENCHMARK(BM_CqlUpdate_LaneSpeedup)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -142,9 +154,13 @@ void BM_ForwardDynamics_LaneSpeedup(benchmark::State& state) {
       two(paper_config(2, 256));
   bench::lane_speedup(
       state, 50, [&] { benchmark::DoNotOptimize(one.step()); },
-      [&] { benchmark::DoNotOptimize(other.step()); }, [&] { benchmark::DoNotOptimize(two.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); },
+      [&] { benchmark::DoNotOptimize(two.step()); },
       [&] { return same_learners(other.learner, two.learner); });
 }
-BENCHMARK(BM_ForwardDynamics_LaneSpeedup)->Iterations(10)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ForwardDynamics_LaneSpeedup)
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

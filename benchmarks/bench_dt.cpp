@@ -47,9 +47,9 @@
 //   tokens, C = 64, 2 layers).
 #include <benchmark/benchmark.h>
 
+#include <immintrin.h>
 #include "fma_peak.hpp"
 #include "lane_speedup.hpp"
-#include <immintrin.h>
 
 #include <chrono>
 #include <cstdint>
@@ -84,7 +84,8 @@ DtTrajectories<float> random_data(Index S, Index A, Index episodes, Index len) {
   rng.fill_uniform(act, -1.0, 1.0);
   std::vector<float> rew(static_cast<std::size_t>(N));
   for (auto& r : rew) r = static_cast<float>(rng.uniform());
-  std::vector<std::uint8_t> term(static_cast<std::size_t>(N), 0), tout(static_cast<std::size_t>(N), 0);
+  std::vector<std::uint8_t> term(static_cast<std::size_t>(N), 0),
+      tout(static_cast<std::size_t>(N), 0);
   for (Index e = 0; e < episodes; ++e) tout[static_cast<std::size_t>((e + 1) * len - 1)] = 1;
   return DtTrajectories<float>(obs, act, rew, term, tout, 1000.0);
 }
@@ -93,7 +94,9 @@ DtTrajectories<float> random_data(Index S, Index A, Index episodes, Index len) {
 // action 6) on random trajectories.
 struct DtCase {
   DtCase(Index B, Index K, Index C, int threads)
-      : data(random_data(17, 6, 100, 1000)), rng(1), model(model_config(C), rng),
+      : data(random_data(17, 6, 100, 1000)),
+        rng(1),
+        model(model_config(C), rng),
         opt(make_dt_optimizer(model, train_config(B, K, threads))),
         trainer(model, opt, train_config(B, K, threads)) {
     for (int k = 0; k < 2; ++k) step();  // warm-up: buffers sized, pages touched
@@ -128,12 +131,13 @@ void BM_DtUpdate_Step(benchmark::State& state) {
   DtCase c(B, K, C, static_cast<int>(state.range(3)));
   for (auto _ : state) benchmark::DoNotOptimize(c.step());
   const double N = static_cast<double>(B * 3 * K);
-  const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), 3.0 * static_cast<double>(K),
-                                                  static_cast<double>(C), 3, 4.0 * static_cast<double>(C)));
-  state.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate);
-  state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9 * static_cast<double>(state.iterations()),
-                                                benchmark::Counter::kIsRate);
+  const double flops =
+      3.0 * (stack_forward_flops(N, static_cast<double>(B), 3.0 * static_cast<double>(K),
+                                 static_cast<double>(C), 3, 4.0 * static_cast<double>(C)));
+  state.counters["updates_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["GFLOPs"] = benchmark::Counter(
+      flops * 1e-9 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetItemsProcessed(state.iterations() * B * K);
 }
 BENCHMARK(BM_DtUpdate_Step)
@@ -145,9 +149,13 @@ BENCHMARK(BM_DtUpdate_Step)
 // The 3-layer GPT LM (V = 100, tied head) with its next-token trainer on fixed random tokens.
 struct GptCase {
   GptCase(Index B, Index T, Index C, int threads)
-      : rng(2), lm(lm_config(T, C), rng), opt(make_pretrain_optimizer(lm, pretrain_config(threads))),
-        trainer(lm, opt, pretrain_config(threads), paper_schedule(20000)), tok(B, T) {
-    for (Index i = 0; i < tok.size(); ++i) tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
+      : rng(2),
+        lm(lm_config(T, C), rng),
+        opt(make_pretrain_optimizer(lm, pretrain_config(threads))),
+        trainer(lm, opt, pretrain_config(threads), paper_schedule(20000)),
+        tok(B, T) {
+    for (Index i = 0; i < tok.size(); ++i)
+      tok.data()[i] = static_cast<std::int32_t>(rng.below(100));
     for (int k = 0; k < 2; ++k) step();  // warm-up: the second step still touches new pages
   }
   static GptLmConfig lm_config(Index T, Index C) {
@@ -176,12 +184,13 @@ void BM_GptPretrain_Step(benchmark::State& state) {
   GptCase c(B, T, C, static_cast<int>(state.range(3)));
   for (auto _ : state) benchmark::DoNotOptimize(c.step());
   const double N = static_cast<double>(B * T);
-  const double flops = 3.0 * (stack_forward_flops(N, static_cast<double>(B), static_cast<double>(T),
-                                                  static_cast<double>(C), 3, 4.0 * static_cast<double>(C)) +
-                              2.0 * N * static_cast<double>(C) * 100.0);
+  const double flops =
+      3.0 * (stack_forward_flops(N, static_cast<double>(B), static_cast<double>(T),
+                                 static_cast<double>(C), 3, 4.0 * static_cast<double>(C)) +
+             2.0 * N * static_cast<double>(C) * 100.0);
   const double it = static_cast<double>(state.iterations());
-  state.counters["seconds_per_update"] = benchmark::Counter(it, benchmark::Counter::kIsRate |
-                                                                    benchmark::Counter::kInvert);
+  state.counters["seconds_per_update"] =
+      benchmark::Counter(it, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   const double gf = flops * 1e-9;
   state.counters["GFLOPs"] = benchmark::Counter(gf * it, benchmark::Counter::kIsRate);
   const double peak = peak_gflops();
@@ -203,9 +212,10 @@ BENCHMARK(BM_GptPretrain_Step)
 void BM_DtUpdate_LaneSpeedup(benchmark::State& state) {
   set_threads(state, 1);  // the one-lane copy: Eigen's own products on one thread too
   DtCase one(64, 20, 128, 1), other(64, 20, 128, 1), two(64, 20, 128, 2);
-  bench::lane_speedup(state, 4, [&] { benchmark::DoNotOptimize(one.step()); },
-                      [&] { benchmark::DoNotOptimize(other.step()); },
-                      [&] { benchmark::DoNotOptimize(two.step()); });
+  bench::lane_speedup(
+      state, 4, [&] { benchmark::DoNotOptimize(one.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); },
+      [&] { benchmark::DoNotOptimize(two.step()); });
 }
 BENCHMARK(BM_DtUpdate_LaneSpeedup)->Iterations(5)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -213,12 +223,17 @@ void BM_GptPretrain_LaneSpeedup(benchmark::State& state) {
   set_threads(state, 1);
   const Index B = state.range(0);
   GptCase one(B, 1024, 128, 1), other(B, 1024, 128, 1), two(B, 1024, 128, 2);
-  bench::lane_speedup(state, 1, [&] { benchmark::DoNotOptimize(one.step()); },
-                      [&] { benchmark::DoNotOptimize(other.step()); },
-                      [&] { benchmark::DoNotOptimize(two.step()); });
+  bench::lane_speedup(
+      state, 1, [&] { benchmark::DoNotOptimize(one.step()); },
+      [&] { benchmark::DoNotOptimize(other.step()); },
+      [&] { benchmark::DoNotOptimize(two.step()); });
 }
 // 16 sequences: four copies of the LM at 64 x 1024 tokens would hold ~13 GB.
-BENCHMARK(BM_GptPretrain_LaneSpeedup)->Arg(16)->Iterations(2)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_GptPretrain_LaneSpeedup)
+    ->Arg(16)
+    ->Iterations(2)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 void BM_DtFmaPeak(benchmark::State& state) {
   double f = 0;

@@ -21,14 +21,14 @@
 // Run: bench_nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "fma_peak.hpp"
 #include <immintrin.h>
+#include "fma_peak.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <ctime>
 #include <cstdlib>
+#include <ctime>
 #include <new>
 
 #include "../tests/support/alloc_counter.hpp"
@@ -37,7 +37,6 @@
 #include "synthrl/nn/gpt_block.hpp"
 #include "synthrl/nn/linear.hpp"
 #include "synthrl/nn/mlp.hpp"
-
 
 using namespace synthrl;
 
@@ -61,12 +60,9 @@ void BM_FmaPeak_CompiledIsa(benchmark::State& state) {
   double flops = 0;
   for (auto _ : state) flops += run_peak(Isa::kCompiled, 1'000'000);
   state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9, benchmark::Counter::kIsRate);
-  state.SetLabel(std::to_string(int(Eigen::internal::packet_traits<float>::size)) +
-                 " float lanes");
+  state.SetLabel(std::to_string(int(Eigen::internal::packet_traits<float>::size)) + " float lanes");
 }
 BENCHMARK(BM_FmaPeak_CompiledIsa);
-
-
 
 // Times `step` and reports GFLOP/s, fractions of peak, tokens and allocations.
 template <class Step>
@@ -204,13 +200,13 @@ void BM_GptStack_Step(benchmark::State& state) {
 }
 
 // {B, T, C, H, threads}: DT fine-tuning (64 x 60 tokens) and pre-training (1024 tokens).
-#define SYNTHRL_TRANSFORMER_ARGS                 \
-  ArgNames({"B", "T", "C", "H", "thr"})          \
-      ->Args({64, 60, 128, 1, 1})                \
-      ->Args({64, 60, 128, 1, 2})                \
-      ->Args({4, 1024, 128, 1, 1})               \
-      ->Args({4, 1024, 128, 1, 2})               \
-      ->Unit(benchmark::kMillisecond)          \
+#define SYNTHRL_TRANSFORMER_ARGS        \
+  ArgNames({"B", "T", "C", "H", "thr"}) \
+      ->Args({64, 60, 128, 1, 1})       \
+      ->Args({64, 60, 128, 1, 2})       \
+      ->Args({4, 1024, 128, 1, 1})      \
+      ->Args({4, 1024, 128, 1, 2})      \
+      ->Unit(benchmark::kMillisecond)   \
       ->UseRealTime()
 BENCHMARK(BM_Attention_Step)->SYNTHRL_TRANSFORMER_ARGS;
 BENCHMARK(BM_GptBlock_Step)->SYNTHRL_TRANSFORMER_ARGS;

@@ -24,17 +24,27 @@ static void BM_MarkovChain(benchmark::State& state) {
     mc.generate_iteration(itr++, out);
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["tokens/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
-      benchmark::Counter::kIsRate);
+  state.counters["tokens/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
+                         benchmark::Counter::kIsRate);
   state.counters["row_MB"] = static_cast<double>(mc.row_bytes()) / 1e6;
 }
-BENCHMARK(BM_MarkovChain<ExactSampling>)->Name("BM_MarkovChain_Exact")
-    ->Args({100, 1, 1})->Args({100, 1, 2})->Args({1000, 1, 2})->Args({100, 2, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_MarkovChain<FastSampling>)->Name("BM_MarkovChain_Fast")
-    ->Args({100, 1, 1})->Args({100, 1, 2})->Args({1000, 1, 1})->Args({100, 2, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MarkovChain<ExactSampling>)
+    ->Name("BM_MarkovChain_Exact")
+    ->Args({100, 1, 1})
+    ->Args({100, 1, 2})
+    ->Args({1000, 1, 2})
+    ->Args({100, 2, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_MarkovChain<FastSampling>)
+    ->Name("BM_MarkovChain_Fast")
+    ->Args({100, 1, 1})
+    ->Args({100, 1, 2})
+    ->Args({1000, 1, 1})
+    ->Args({100, 2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // V = 100,000 with the default 1 GiB budget: a few sequences only (every token rebuilds a row).
 template <class P>
@@ -52,15 +62,20 @@ static void BM_MarkovChain_V100k(benchmark::State& state) {
     mc.generate_iteration(itr++, out);
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["tokens/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
-      benchmark::Counter::kIsRate);
+  state.counters["tokens/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
+                         benchmark::Counter::kIsRate);
   state.counters["row_MB"] = static_cast<double>(mc.row_bytes()) / 1e6;
 }
-BENCHMARK(BM_MarkovChain_V100k<ExactSampling>)->Name("BM_MarkovChain_Exact_V100k")
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
-BENCHMARK(BM_MarkovChain_V100k<FastSampling>)->Name("BM_MarkovChain_Fast_V100k")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MarkovChain_V100k<ExactSampling>)
+    ->Name("BM_MarkovChain_Exact_V100k")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
+BENCHMARK(BM_MarkovChain_V100k<FastSampling>)
+    ->Name("BM_MarkovChain_Fast_V100k")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 template <class P>
 static void BM_IidTokens(benchmark::State& state) {
@@ -74,14 +89,20 @@ static void BM_IidTokens(benchmark::State& state) {
     g.generate_iteration(itr++, out);
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["tokens/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
-      benchmark::Counter::kIsRate);
+  state.counters["tokens/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(out.size()),
+                         benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_IidTokens<ExactSampling>)->Name("BM_IidTokens_Exact")->Args({100, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_IidTokens<FastSampling>)->Name("BM_IidTokens_Fast")->Args({100, 1})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_IidTokens<ExactSampling>)
+    ->Name("BM_IidTokens_Exact")
+    ->Args({100, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_IidTokens<FastSampling>)
+    ->Name("BM_IidTokens_Fast")
+    ->Args({100, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // The paper's MDP data set: 1000 trajectories x 1000 steps, S = A = 100, tau = 1. Args: threads.
 template <class P>
@@ -95,13 +116,21 @@ static void BM_SyntheticMdp(benchmark::State& state) {
     mdp.generate(0, c.trajectories, s, a, s2);
     benchmark::DoNotOptimize(s2.data());
   }
-  state.counters["transitions/s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * static_cast<double>(N), benchmark::Counter::kIsRate);
+  state.counters["transitions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(N),
+                         benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_SyntheticMdp<ExactSampling>)->Name("BM_SyntheticMdp_Exact")->Arg(1)->Arg(2)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SyntheticMdp<FastSampling>)->Name("BM_SyntheticMdp_Fast")->Arg(1)
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SyntheticMdp<ExactSampling>)
+    ->Name("BM_SyntheticMdp_Exact")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_SyntheticMdp<FastSampling>)
+    ->Name("BM_SyntheticMdp_Fast")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Construction of the MDP (all 10^4 transition rows and 100 policy rows).
 static void BM_SyntheticMdp_Rows(benchmark::State& state) {

@@ -42,7 +42,8 @@ __attribute__((noinline)) inline double fma_compiled(long iters) {
   using P = Eigen::internal::packet_traits<float>::type;
   constexpr int lanes = Eigen::internal::packet_traits<float>::size;
   P acc[kAcc];
-  for (int i = 0; i < kAcc; ++i) acc[i] = Eigen::internal::pset1<P>(1.0f + 0.001f * static_cast<float>(i));
+  for (int i = 0; i < kAcc; ++i)
+    acc[i] = Eigen::internal::pset1<P>(1.0f + 0.001f * static_cast<float>(i));
   const P a = Eigen::internal::pset1<P>(0.999999f), b = Eigen::internal::pset1<P>(1e-7f);
   for (long it = 0; it < iters; ++it)
     for (int i = 0; i < kAcc; ++i) acc[i] = Eigen::internal::pmadd(acc[i], a, b);

@@ -33,7 +33,8 @@ bool same_params(Module& a, Module& b) {
   if (pa.size() != pb.size()) return false;
   for (std::size_t i = 0; i < pa.size(); ++i)
     if (pa[i].size() != pb[i].size() ||
-        std::memcmp(pa[i].value, pb[i].value, sizeof(T) * static_cast<std::size_t>(pa[i].size())) != 0)
+        std::memcmp(pa[i].value, pb[i].value, sizeof(T) * static_cast<std::size_t>(pa[i].size())) !=
+            0)
       return false;
   return true;
 }
@@ -58,7 +59,7 @@ void lane_speedup(benchmark::State& state, int block, One&& one, Other&& other, 
     one();
     const auto t0 = clock::now();
     for (int k = 0; k < block; ++k) one();
-    side.join();  // its block ends about when this one does (same work on the other core)
+    side.join();         // its block ends about when this one does (same work on the other core)
     return seconds(t0);  // until both blocks are done
   };
   double t_one = 0, t_two = 0, t_pair = 0;
@@ -66,9 +67,15 @@ void lane_speedup(benchmark::State& state, int block, One&& one, Other&& other, 
   for (auto _ : state) {
     for (int k = 0; k < 3; ++k) {
       switch ((round + k) % 3) {
-        case 0: t_one += timed_block(one); break;
-        case 1: t_two += timed_block(two); break;
-        default: t_pair += timed_pair(); break;
+        case 0:
+          t_one += timed_block(one);
+          break;
+        case 1:
+          t_two += timed_block(two);
+          break;
+        default:
+          t_pair += timed_pair();
+          break;
       }
     }
     ++round;

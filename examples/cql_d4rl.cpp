@@ -53,16 +53,26 @@ Args parse(int argc, char** argv) {
       }
       return std::string(argv[++i]);
     };
-    if (s == "--smoke") a.smoke = true;
-    else if (s == "--env") a.env = next();
-    else if (s == "--updates") a.updates = std::stoll(next());
-    else if (s == "--pretrain") a.pretrain = std::stoll(next());
-    else if (s == "--hidden") a.hidden = std::stol(next());
-    else if (s == "--eval-every") a.eval_every = std::stoll(next());
-    else if (s == "--eval-episodes") a.eval_episodes = std::stol(next());
-    else if (s == "--seed") a.seed = std::stoull(next());
-    else if (s == "--threads") a.threads = std::stoi(next());
-    else if (!s.empty() && s[0] != '-' && a.file.empty()) a.file = s;
+    if (s == "--smoke")
+      a.smoke = true;
+    else if (s == "--env")
+      a.env = next();
+    else if (s == "--updates")
+      a.updates = std::stoll(next());
+    else if (s == "--pretrain")
+      a.pretrain = std::stoll(next());
+    else if (s == "--hidden")
+      a.hidden = std::stol(next());
+    else if (s == "--eval-every")
+      a.eval_every = std::stoll(next());
+    else if (s == "--eval-episodes")
+      a.eval_episodes = std::stol(next());
+    else if (s == "--seed")
+      a.seed = std::stoull(next());
+    else if (s == "--threads")
+      a.threads = std::stoi(next());
+    else if (!s.empty() && s[0] != '-' && a.file.empty())
+      a.file = s;
     else {
       std::fprintf(stderr, "unknown argument %s\n", s.c_str());
       std::exit(2);
@@ -132,8 +142,7 @@ int main(int argc, char** argv) {
     cfg.batch = args.smoke ? 32 : 256;
     cfg.seed = args.seed;
     cfg.threads = args.threads;
-    const CqlData<float> data =
-        make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
+    const CqlData<float> data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
     std::printf("  %lld CQL transitions (timeout steps dropped, as qlearning_dataset does)\n",
                 static_cast<long long>(data.size()));
     CqlTrainer<float> tr(cfg, data);
@@ -163,7 +172,7 @@ int main(int argc, char** argv) {
       }
       std::printf("pre-training: %lld updates, loss %.4f -> %.4f\n",
                   static_cast<long long>(args.pretrain), first, last);
-      tr.learner().hard_update_targets();      // targets start from the pre-trained critics
+      tr.learner().hard_update_targets();        // targets start from the pre-trained critics
       tr.learner().q_optimizer().reset_state();  // fresh Adam moments for fine-tuning
     }
 

@@ -5,7 +5,8 @@
 //   3. SAC+CQL (docs/reference.md section 6 defaults, smaller networks) with evaluations of the
 //      deterministic policy; prints the learning curve and final/best normalised scores.
 // Usage: example_cql_pendulum [--smoke] [--updates N] [--hidden H] [--pretrain N]
-//                             [--episodes E] [--seed S] [--threads T] [--reward-scale R] [--min-q-weight W]
+//                             [--episodes E] [--seed S] [--threads T] [--reward-scale R]
+//                             [--min-q-weight W]
 //                             [--eval-every K] [--write-dataset FILE.h5]
 #include <chrono>
 #include <cstdio>
@@ -45,17 +46,28 @@ int main(int argc, char** argv) {
       }
       return std::string(argv[++i]);
     };
-    if (a == "--smoke") smoke = true;
-    else if (a == "--updates") updates = std::stoll(next());
-    else if (a == "--pretrain") pretrain = std::stoll(next());
-    else if (a == "--hidden") hidden = std::stol(next());
-    else if (a == "--episodes") episodes = std::stol(next());
-    else if (a == "--seed") seed = std::stoull(next());
-    else if (a == "--threads") threads = std::stoi(next());
-    else if (a == "--eval-every") eval_every = std::stoll(next());
-    else if (a == "--write-dataset") write_dataset = next();
-    else if (a == "--reward-scale") reward_scale = std::stod(next());
-    else if (a == "--min-q-weight") min_q_weight = std::stod(next());
+    if (a == "--smoke")
+      smoke = true;
+    else if (a == "--updates")
+      updates = std::stoll(next());
+    else if (a == "--pretrain")
+      pretrain = std::stoll(next());
+    else if (a == "--hidden")
+      hidden = std::stol(next());
+    else if (a == "--episodes")
+      episodes = std::stol(next());
+    else if (a == "--seed")
+      seed = std::stoull(next());
+    else if (a == "--threads")
+      threads = std::stoi(next());
+    else if (a == "--eval-every")
+      eval_every = std::stoll(next());
+    else if (a == "--write-dataset")
+      write_dataset = next();
+    else if (a == "--reward-scale")
+      reward_scale = std::stod(next());
+    else if (a == "--min-q-weight")
+      min_q_weight = std::stod(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -84,10 +96,15 @@ int main(int argc, char** argv) {
   cfg.reward_scale = reward_scale;
   cfg.min_q_weight = min_q_weight;
   const CqlData<float> data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
-  std::printf("dataset: %lld transitions, mean episode return %.1f; Q_max %.3f\n",
-              static_cast<long long>(data.size()),
-              [&] { double s = 0; for (double r : ds.episode_returns()) s += r; return s / static_cast<double>(ds.episodes().size()); }(),
-              100.0 * data.max_reward());
+  std::printf(
+      "dataset: %lld transitions, mean episode return %.1f; Q_max %.3f\n",
+      static_cast<long long>(data.size()),
+      [&] {
+        double s = 0;
+        for (double r : ds.episode_returns()) s += r;
+        return s / static_cast<double>(ds.episodes().size());
+      }(),
+      100.0 * data.max_reward());
 
   CqlTrainer<float> tr(cfg, data);
   if (pretrain > 0) {
@@ -113,9 +130,11 @@ int main(int argc, char** argv) {
       last = pre.step();
       if (k == 0) first = last;
     }
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("pre-training: %lld updates in %.1f s (%.0f/s), loss %.4f -> %.4f\n",
-                static_cast<long long>(pretrain), secs, static_cast<double>(pretrain) / secs, first, last);
+                static_cast<long long>(pretrain), secs, static_cast<double>(pretrain) / secs, first,
+                last);
     tr.learner().hard_update_targets();
     tr.learner().q_optimizer().reset_state();  // like a loaded pre-trained model: fresh Adam
   }
@@ -127,10 +146,12 @@ int main(int argc, char** argv) {
       const double ret = tr.evaluate(env, eval_episodes, (u - 1) / eval_every);
       const double score = normalized_score(ret, "pendulum");
       scores.push_back(score);
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::printf("update %7lld  %6.1fs  Q loss %8.3f  cql %8.3f  alpha %.4f  return %8.1f  score %6.1f\n",
-                  static_cast<long long>(u), secs, st.qf1_loss + st.qf2_loss, st.cql1 + st.cql2,
-                  st.alpha, ret, score);
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::printf(
+          "update %7lld  %6.1fs  Q loss %8.3f  cql %8.3f  alpha %.4f  return %8.1f  score %6.1f\n",
+          static_cast<long long>(u), secs, st.qf1_loss + st.qf2_loss, st.cql1 + st.cql2, st.alpha,
+          ret, score);
     }
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -81,7 +81,8 @@ static_assert(TransitionSource<RingMdp>);
 struct NoisyPd {
   Rng rng{7};
   Vec<double> operator()(const Vec<double>& o) {
-    return Vec<double>::Constant(1, std::clamp(-2.0 * o[0] - 1.5 * o[1] + 0.5 * rng.normal(), -1.0, 1.0));
+    return Vec<double>::Constant(
+        1, std::clamp(-2.0 * o[0] - 1.5 * o[1] + 0.5 * rng.normal(), -1.0, 1.0));
   }
 };
 
@@ -114,7 +115,9 @@ int main(int argc, char** argv) {
 
   // Reference returns for a normalised score: uniform random = 0, the noise-free controller = 100.
   UniformPolicy random = UniformPolicy::for_env(env, 3);
-  auto pd = [](const Vec<double>& o) { return Vec<double>::Constant(1, std::clamp(-2.0 * o[0] - 1.5 * o[1], -1.0, 1.0)); };
+  auto pd = [](const Vec<double>& o) {
+    return Vec<double>::Constant(1, std::clamp(-2.0 * o[0] - 1.5 * o[1], -1.0, 1.0));
+  };
   const double r_min = mean_return(run_episodes(env, random, 50, 11));
   const double r_max = mean_return(run_episodes(env, pd, 50, 11));
   auto score = [&](double r) { return 100.0 * (r - r_min) / (r_max - r_min); };
@@ -135,7 +138,8 @@ int main(int argc, char** argv) {
   ForwardDynamicsConfig pc;
   pc.batch = 128;
   pc.updates = smoke ? 50 : 2000;
-  ForwardDynamicsPretrainer<float> pre(tr.learner().critic(0), tr.learner().critic(1), tr.learner().q_optimizer(),
+  ForwardDynamicsPretrainer<float> pre(tr.learner().critic(0), tr.learner().critic(1),
+                                       tr.learner().q_optimizer(),
                                        {s, a, s2, &tables.states(), &tables.actions()}, pc);
   double first = 0, last = 0;
   for (std::int64_t k = 0; k < pc.updates; ++k) {
@@ -152,7 +156,8 @@ int main(int argc, char** argv) {
     tr.step();
     if (u % every == 0) {
       scores.push_back(score(tr.evaluate(env, 5, u / every)));
-      std::printf("update %5lld  normalised score %6.1f\n", static_cast<long long>(u), scores.back());
+      std::printf("update %5lld  normalised score %6.1f\n", static_cast<long long>(u),
+                  scores.back());
     }
   }
   std::printf("random %.1f, controller %.1f; final (last four) %.1f, best %.1f\n", r_min, r_max,

@@ -31,15 +31,15 @@ using namespace synthrl;
 namespace {
 
 template <class Model>
-double fine_tune(Model& model, const DtTrajectories<float>& data, DtTrainConfig tc, std::int64_t updates,
-                 Index episodes, const char* label) {
+double fine_tune(Model& model, const DtTrajectories<float>& data, DtTrainConfig tc,
+                 std::int64_t updates, Index episodes, const char* label) {
   AdamW<float> opt = make_dt_optimizer(model, tc);
   DtTrainer<Model> trainer(model, opt, tc);
   AnyEnv env = make_env("pendulum");
   double loss = 0;
   for (std::int64_t k = 0; k < updates; ++k) loss = trainer.step(data);
-  const DtEvalResult ev = evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, -140.0,
-                                      100.0, episodes, 7, env.action_high());
+  const DtEvalResult ev = evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context,
+                                      -140.0, 100.0, episodes, 7, env.action_high());
   const double score = normalized_score(ev.mean_return, "pendulum");
   std::printf("%-16s updates %6lld  last loss %.4f  return %9.2f  normalised %7.2f\n", label,
               static_cast<long long>(updates), loss, ev.mean_return, score);
@@ -52,8 +52,10 @@ int main(int argc, char** argv) {
   bool smoke = false;
   std::string dataset_out;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--smoke")) smoke = true;
-    else if (!std::strcmp(argv[i], "--write-dataset") && i + 1 < argc) dataset_out = argv[++i];
+    if (!std::strcmp(argv[i], "--smoke"))
+      smoke = true;
+    else if (!std::strcmp(argv[i], "--write-dataset") && i + 1 < argc)
+      dataset_out = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--smoke] [--write-dataset FILE.h5]\n", argv[0]);
       return 2;
@@ -70,7 +72,8 @@ int main(int argc, char** argv) {
   if (!dataset_out.empty()) {
 #ifdef SYNTHRL_HAVE_HDF5
     write_d4rl(dataset_out, offline);
-    std::printf("wrote %s (%lld transitions)\n", dataset_out.c_str(), static_cast<long long>(offline.size()));
+    std::printf("wrote %s (%lld transitions)\n", dataset_out.c_str(),
+                static_cast<long long>(offline.size()));
 #else
     std::fprintf(stderr, "--write-dataset needs HDF5\n");
     return 1;
@@ -78,11 +81,13 @@ int main(int argc, char** argv) {
   }
   Mat<float> act = (offline.actions() / 2.0f).cwiseMax(-1.0f).cwiseMin(1.0f);
   const Vec<float>& rew = offline.rewards();
-  DtTrajectories<float> data(offline.observations(), act, std::span<const float>(rew.data(), rew.size()),
-                             offline.terminals(), offline.timeouts(), 100.0);
+  DtTrajectories<float> data(offline.observations(), act,
+                             std::span<const float>(rew.data(), rew.size()), offline.terminals(),
+                             offline.timeouts(), 100.0);
   double mean_ret = 0;
   for (Index e = 0; e < data.num_trajectories(); ++e) mean_ret += data.trajectory_return(e);
-  std::printf("dataset: %lld trajectories, mean return %.1f\n", static_cast<long long>(data.num_trajectories()),
+  std::printf("dataset: %lld trajectories, mean return %.1f\n",
+              static_cast<long long>(data.num_trajectories()),
               mean_ret / static_cast<double>(data.num_trajectories()));
 
   // 2. Synthetic pre-training: the LM's positions (256) cover Pendulum's 200 steps.
@@ -104,8 +109,8 @@ int main(int argc, char** argv) {
   NextTokenTrainer<float> pre(lm, lm_opt, nc, paper_schedule(pre_updates));
   double pl = 0;
   for (std::int64_t k = 0; k < pre_updates; ++k) pl = pre.step(stream);
-  std::printf("pre-training: %lld updates, last loss %.4f (uniform: %.4f)\n", static_cast<long long>(pre_updates),
-              pl, std::log(100.0));
+  std::printf("pre-training: %lld updates, last loss %.4f (uniform: %.4f)\n",
+              static_cast<long long>(pre_updates), pl, std::log(100.0));
 
   // 3-4. Fine-tuning: paper settings scaled down (K = 20, batch 32, warm-up 500).
   DtTrainConfig tc;

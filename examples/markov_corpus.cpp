@@ -24,7 +24,8 @@ class CountingTokens {
   synthrl::Index length() const { return L_; }
   void next(Eigen::Ref<synthrl::TokenMat> out) {  // (N, L) ids
     for (synthrl::Index r = 0; r < out.rows(); ++r, ++pos_)
-      for (synthrl::Index t = 0; t < L_; ++t) out(r, t) = static_cast<std::int32_t>((pos_ + t) % V_);
+      for (synthrl::Index t = 0; t < L_; ++t)
+        out(r, t) = static_cast<std::int32_t>((pos_ + t) % V_);
   }
   void seek(synthrl::Index sequence) { pos_ = sequence; }
 
@@ -37,8 +38,10 @@ int main(int argc, char** argv) {
   bool smoke = false;
   std::string out = "markov_corpus.csv";
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--smoke")) smoke = true;
-    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    if (!std::strcmp(argv[i], "--smoke"))
+      smoke = true;
+    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
+      out = argv[++i];
   }
   synthrl::MarkovChainConfig cfg;  // V = 100, n = 1, tau = 1, S0 = 666, W = 8, B = 256
   cfg.length = smoke ? 128 : 1024;
@@ -47,13 +50,14 @@ int main(int argc, char** argv) {
 
   const synthrl::Index sequences = smoke ? 256 : 2560;
   synthrl::TokenMat tokens(cfg.batch, cfg.length);  // (B, L), one iteration at a time
-  synthrl::CsvSink sink(out);                          // temp file, renamed on commit()
+  synthrl::CsvSink sink(out);                       // temp file, renamed on commit()
   Eigen::MatrixXd counts = Eigen::MatrixXd::Zero(cfg.states, cfg.states);
   for (synthrl::Index done = 0; done < sequences; done += cfg.batch) {
     chain.next(tokens);
     for (synthrl::Index r = 0; r < tokens.rows(); ++r) {
       sink.line(&tokens(r, 0), tokens.cols());
-      for (synthrl::Index t = 1; t < tokens.cols(); ++t) counts(tokens(r, t - 1), tokens(r, t)) += 1;
+      for (synthrl::Index t = 1; t < tokens.cols(); ++t)
+        counts(tokens(r, t - 1), tokens(r, t)) += 1;
     }
   }
   sink.commit();
@@ -85,7 +89,7 @@ int main(int argc, char** argv) {
   std::cout << "user-defined source, first rows:\n" << small << "\n";
   // The chain is close to uniform at tau = 1, so the rows are estimated from ~n/V samples each:
   // the distance must be small but not zero.
-  const bool ok = entropy > 4.5 && entropy < std::log(100.0) && tv > 0 && tv < (smoke ? 0.35 : 0.12) &&
-                  small(1, 0) == 1 && small(1, 7) == 8;
+  const bool ok = entropy > 4.5 && entropy < std::log(100.0) && tv > 0 &&
+                  tv < (smoke ? 0.35 : 0.12) && small(1, 0) == 1 && small(1, 7) == 8;
   return ok ? 0 : 1;
 }

@@ -73,11 +73,14 @@ struct CodeRange {{
 /// Unicode version the tables were derived from.
 inline constexpr const char* kUnicodeTablesVersion = "{unicodedata.unidata_version}";
 
+// Generated rows, kept as written.
+// clang-format off
 {table("kLetterRanges", letters)}
 
 {table("kNumberRanges", numbers)}
 
 {table("kWhitespaceRanges", spaces)}
+// clang-format on
 
 }}  // namespace synthrl::detail
 """

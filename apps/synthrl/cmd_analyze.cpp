@@ -422,8 +422,7 @@ void setup(CLI::App& parent, app::Context& ctx) {
       ->required();
   cmd->add_option("--after", a->after, "RUN_DIR/checkpoint.h5 of a train cql / train dt run")
       ->required();
-  cmd->add_option("--dataset", a->dataset,
-                  "Offline dataset for feature similarities (D4RL/Minari)")
+  cmd->add_option("--dataset", a->dataset, "Offline dataset for feature similarities (D4RL/Minari)")
       ->check(CLI::ExistingPath);
   cmd->add_option("--env", a->env, "Environment of the dataset (default: the --after run's)");
   cmd->add_option("--samples", a->samples, "Dataset rows (CQL) or windows (DT) for features")

@@ -43,8 +43,8 @@ void collect(const CollectArgs& a, const app::Context& ctx) {
                            {{"--out", a.out}});
   // Both outputs must be files that can be made, checked before the collection (which can take
   // long); a policy that still cannot be written takes the dataset written before it away.
-  for (const auto& [flag, path] : {std::pair<std::string, std::string>{"--out", a.out},
-                                   {"--save-policy", a.save_policy}}) {
+  for (const auto& [flag, path] :
+       {std::pair<std::string, std::string>{"--out", a.out}, {"--save-policy", a.save_policy}}) {
     namespace fs = std::filesystem;
     const fs::path p(path), dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
     std::error_code ec;
@@ -139,7 +139,9 @@ void setup(CLI::App& parent, app::Context& ctx) {
       ->capture_default_str();
   c->add_option("--seed", a->seed, "Seed of ARS, resets and action noise")->capture_default_str();
   c->add_option("--out", a->out, "Output .h5 file (written atomically)")->required();
-  c->add_option("--action-noise", a->action_noise, "Gaussian sigma added to behaviour actions (0: deterministic, no infos/action_log_probs)")
+  c->add_option(
+       "--action-noise", a->action_noise,
+       "Gaussian sigma added to behaviour actions (0: deterministic, no infos/action_log_probs)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   c->add_option("--target", a->target,

@@ -53,7 +53,8 @@ std::vector<Index> parse_hidden(const std::string& cmd, const std::string& s) {
       bad(cmd, "--hidden", "'" + s + "'", "comma-separated positive sizes like 256,256");
     }
   }
-  if (out.empty()) bad(cmd, "--hidden", "'" + s + "'", "comma-separated positive sizes like 256,256");
+  if (out.empty())
+    bad(cmd, "--hidden", "'" + s + "'", "comma-separated positive sizes like 256,256");
   return out;
 }
 
@@ -105,9 +106,11 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
     cfg.obs_dim = info.obs_dim;
     cfg.act_dim = info.act_dim;
     if (o.obs_dim && o.obs_dim != info.obs_dim)
-      bad(cmd, "--obs-dim", std::to_string(o.obs_dim), std::to_string(info.obs_dim) + " (the env's)");
+      bad(cmd, "--obs-dim", std::to_string(o.obs_dim),
+          std::to_string(info.obs_dim) + " (the env's)");
     if (o.act_dim && o.act_dim != info.act_dim)
-      bad(cmd, "--act-dim", std::to_string(o.act_dim), std::to_string(info.act_dim) + " (the env's)");
+      bad(cmd, "--act-dim", std::to_string(o.act_dim),
+          std::to_string(info.act_dim) + " (the env's)");
   } else {
     if (o.obs_dim < 1 || o.act_dim < 1)
       bad(cmd, "--env or --obs-dim/--act-dim", "neither", "an environment name or both dimensions");
@@ -120,9 +123,12 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   cfg.validate(cmd);
   synthrl::require_regular_file(cmd, "--data", o.data);
   synthrl::TransitionData td;
-  if (ends_with(o.data, ".csv")) td = synthrl::read_transition_csv(o.data);
-  else if (ends_with(o.data, ".h5") || ends_with(o.data, ".hdf5")) td = synthrl::read_transition_hdf5(o.data);
-  else bad(cmd, "--data", "'" + o.data + "'", "a .csv, .h5 or .hdf5 transitions file");
+  if (ends_with(o.data, ".csv"))
+    td = synthrl::read_transition_csv(o.data);
+  else if (ends_with(o.data, ".h5") || ends_with(o.data, ".hdf5"))
+    td = synthrl::read_transition_hdf5(o.data);
+  else
+    bad(cmd, "--data", "'" + o.data + "'", "a .csv, .h5 or .hdf5 transitions file");
   if (td.states.empty()) throw synthrl::DataError(cmd + ": no transitions in '" + o.data + "'");
   std::int32_t max_s = 0, max_a = 0;
   for (std::size_t i = 0; i < td.states.size(); ++i) {
@@ -190,7 +196,9 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const double base = run.rows().empty() ? 0.0 : run.rows().back().seconds;
-  auto secs = [&] { return base + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto secs = [&] {
+    return base + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   synthrl::ProgressBar bar("pretrain cql", o.updates, !ctx.quiet);
   double acc = 0;
   std::int64_t n = 0;
@@ -216,7 +224,8 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   synthrl::JsonObject summary;
   summary.set("algorithm", "cql_forward_dynamics")
       .set("seed", o.seed)
-      .set("final_loss", run.rows().empty() ? std::nan("") : synthrl::RunDir::value(run.rows().back(), "loss"))
+      .set("final_loss",
+           run.rows().empty() ? std::nan("") : synthrl::RunDir::value(run.rows().back(), "loss"))
       .set("updates", pre.updates())
       .set("seconds", secs());
   synthrl::write_file_atomic(run.summary_path().string(), summary.dump(2) + "\n");
@@ -246,11 +255,12 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   cfg.safe_q = o.safe_q;
   cfg.threads = std::min(o.threads, 2);  // two lanes at most
   cfg.validate(cmd);
-  if (o.init.empty() && o.keep_optimizer)
-    bad(cmd, "--keep-optimizer", "set", "--init as well");
+  if (o.init.empty() && o.keep_optimizer) bad(cmd, "--keep-optimizer", "set", "--init as well");
   std::string init = o.init;
-  if (!init.empty() && std::filesystem::is_directory(init)) init = (std::filesystem::path(init) / "checkpoint.h5").string();
-  if (!init.empty() && !std::filesystem::exists(init)) bad(cmd, "--init", "'" + o.init + "'", "an existing checkpoint");
+  if (!init.empty() && std::filesystem::is_directory(init))
+    init = (std::filesystem::path(init) / "checkpoint.h5").string();
+  if (!init.empty() && !std::filesystem::exists(init))
+    bad(cmd, "--init", "'" + o.init + "'", "an existing checkpoint");
   if (!(o.data_fraction > 0.0 && o.data_fraction <= 1.0))
     bad(cmd, "--data-fraction", std::to_string(o.data_fraction), "a number in (0, 1]");
   const synthrl::FractionMode mode = synthrl::app::fraction_mode_of(o.fraction_mode);
@@ -262,7 +272,8 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   if (by_episode) part = full.fraction(o.data_fraction, mode, o.seed);
   const synthrl::Dataset& ds = part ? *part : full;
   if (ds.obs_dim() != cfg.obs_dim || ds.act_dim() != cfg.act_dim)
-    bad(cmd, "--dataset", "obs/act dims " + std::to_string(ds.obs_dim()) + "/" + std::to_string(ds.act_dim()),
+    bad(cmd, "--dataset",
+        "obs/act dims " + std::to_string(ds.obs_dim()) + "/" + std::to_string(ds.act_dim()),
         std::to_string(cfg.obs_dim) + "/" + std::to_string(cfg.act_dim) + " (env '" + o.env + "')");
   auto data = synthrl::make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
   const bool by_transition = o.data_fraction < 1.0 && mode == synthrl::FractionMode::Reference;
@@ -276,9 +287,12 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   ro.init_keep_optimizer = o.keep_optimizer;
   ro.data_fraction = o.data_fraction;
   ro.fraction_mode = mode;
-  ro.episodes = by_transition ? 0 : static_cast<std::int64_t>(ds.episodes().size());  // 0: not recorded
+  ro.episodes =
+      by_transition ? 0 : static_cast<std::int64_t>(ds.episodes().size());  // 0: not recorded
   auto bar = std::make_shared<synthrl::ProgressBar>("train cql", o.updates, !ctx.quiet);
-  ro.on_eval = [bar](std::int64_t u, double score) { bar->update(u, "score " + std::to_string(score)); };
+  ro.on_eval = [bar](std::int64_t u, double score) {
+    bar->update(u, "score " + std::to_string(score));
+  };
   synthrl::JsonObject summary;
   try {
     summary = synthrl::run_cql<float>(cfg, data, env, run, ro);
@@ -295,18 +309,33 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   auto po = std::make_shared<PretrainOpts>();
   CLI::App* pre = synthrl::app::pretrain_command(app)->add_subcommand(
       "cql", "Forward-dynamics pre-training of both CQL critics on synthetic transitions");
-  pre->add_option("--data", po->data, "Transitions file (.csv or .h5 from `generate transitions`)")->required();
+  pre->add_option("--data", po->data, "Transitions file (.csv or .h5 from `generate transitions`)")
+      ->required();
   pre->add_option("--env", po->env, "Environment whose obs/act dims the vectors take");
-  pre->add_option("--obs-dim", po->obs_dim, "State vector dimension (without --env)")->check(CLI::PositiveNumber);
-  pre->add_option("--act-dim", po->act_dim, "Action vector dimension (without --env)")->check(CLI::PositiveNumber);
-  pre->add_option("--states", po->states, "Number of state ids of the tables (default: max id + 1)")->check(CLI::PositiveNumber);
-  pre->add_option("--actions", po->actions, "Number of action ids of the tables (default: max id + 1)")->check(CLI::PositiveNumber);
-  pre->add_option("--updates", po->updates, "Pre-training updates")->capture_default_str()->check(CLI::NonNegativeNumber);
-  pre->add_option("--batch", po->batch, "Batch size")->capture_default_str()->check(CLI::PositiveNumber);
-  pre->add_option("--log-every", po->log_every, "Updates per progress row")->capture_default_str()->check(CLI::PositiveNumber);
+  pre->add_option("--obs-dim", po->obs_dim, "State vector dimension (without --env)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--act-dim", po->act_dim, "Action vector dimension (without --env)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--states", po->states, "Number of state ids of the tables (default: max id + 1)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--actions", po->actions,
+                  "Number of action ids of the tables (default: max id + 1)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--updates", po->updates, "Pre-training updates")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  pre->add_option("--batch", po->batch, "Batch size")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--log-every", po->log_every, "Updates per progress row")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   pre->add_option("--hidden", po->hidden, "Critic hidden sizes")->capture_default_str();
-  pre->add_option("--seed", po->seed, "Seed (critic init stream shared with `train cql`)")->capture_default_str();
-  pre->add_option("--threads", po->threads, "1, or 2+ for the two critics on two lanes")->capture_default_str()->check(CLI::PositiveNumber);
+  pre->add_option("--seed", po->seed, "Seed (critic init stream shared with `train cql`)")
+      ->capture_default_str();
+  pre->add_option("--threads", po->threads, "1, or 2+ for the two critics on two lanes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   pre->add_option("--out", po->out, "Run directory")->required();
   pre->add_flag("--resume", po->resume, "Continue from RUN_DIR/checkpoint.h5");
   pre->callback([po, &ctx] {
@@ -327,17 +356,35 @@ void setup(CLI::App& app, synthrl::app::Context& ctx) {
   tr->add_option("--env", to->env, "Environment (registry name or D4RL dataset name)")->required();
   tr->add_option("--init", to->init, "Pre-trained critics: RUN_DIR or RUN_DIR/checkpoint.h5");
   tr->add_flag("--keep-optimizer", to->keep_optimizer, "With --init: keep the Q optimiser moments");
-  tr->add_option("--updates", to->updates, "Updates")->capture_default_str()->check(CLI::NonNegativeNumber);
-  tr->add_option("--eval-every", to->eval_every, "Updates between evaluations")->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--eval-episodes", to->eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::Range(Index{0}, Index{1000000000}));
-  tr->add_option("--batch", to->batch, "Batch size")->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--hidden", to->hidden, "Hidden sizes of critics and actor")->capture_default_str();
-  tr->add_option("--cql-n-actions", to->n_actions, "Sampled actions of each kind")->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--min-q-weight", to->min_q_weight, "CQL weight")->capture_default_str()->check(CLI::NonNegativeNumber);
-  tr->add_option("--seed", to->seed, "Seed (also picks the episodes of --fraction-mode random)")->capture_default_str();
+  tr->add_option("--updates", to->updates, "Updates")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  tr->add_option("--eval-every", to->eval_every, "Updates between evaluations")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tr->add_option("--eval-episodes", to->eval_episodes, "Episodes per evaluation")
+      ->capture_default_str()
+      ->check(CLI::Range(Index{0}, Index{1000000000}));
+  tr->add_option("--batch", to->batch, "Batch size")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tr->add_option("--hidden", to->hidden, "Hidden sizes of critics and actor")
+      ->capture_default_str();
+  tr->add_option("--cql-n-actions", to->n_actions, "Sampled actions of each kind")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  tr->add_option("--min-q-weight", to->min_q_weight, "CQL weight")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  tr->add_option("--seed", to->seed, "Seed (also picks the episodes of --fraction-mode random)")
+      ->capture_default_str();
   synthrl::app::add_fraction_options(tr, to->data_fraction, to->fraction_mode);
-  tr->add_flag("--safe-q,!--no-safe-q", to->safe_q, "Clamp the target at max(max reward, 0) / (1 - discount), an upper bound on Q for any reward sign (100 x max reward when it is positive; default on)");
-  tr->add_option("--threads", to->threads, "1, or 2+ for the two critics on two lanes")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_flag("--safe-q,!--no-safe-q", to->safe_q,
+               "Clamp the target at max(max reward, 0) / (1 - discount), an upper bound on Q for "
+               "any reward sign (100 x max reward when it is positive; default on)");
+  tr->add_option("--threads", to->threads, "1, or 2+ for the two critics on two lanes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   tr->add_option("--out", to->out, "Run directory")->required();
   tr->add_flag("--resume", to->resume, "Continue from RUN_DIR/checkpoint.h5");
   tr->callback([to, &ctx] {

@@ -73,46 +73,60 @@ void setup(CLI::App& app, app::Context& ctx) {
 #ifdef SYNTHRL_HAVE_HDF5
   auto pa = std::make_shared<PretrainArgs>();
   PretrainRunConfig& p = pa->run;
-  pre->add_option("--data", p.data, "Token file (.csv or .h5 from `generate tokens`), or text with --text");
+  pre->add_option("--data", p.data,
+                  "Token file (.csv or .h5 from `generate tokens`), or text with --text");
   pre->add_option("--stream", pa->stream, "Stream tokens from a generator instead of a file")
       ->check(CLI::IsMember({"mc"}));
-  pre->add_flag("--text", p.text, "Read --data as text: bytes are tokens (V = 256), or GPT-2 BPE ids");
-  pre->add_option("--bpe-vocab", p.bpe_vocab, "With --text: GPT-2 vocab.json (tokens are BPE ids, V = its size)")
+  pre->add_flag("--text", p.text,
+                "Read --data as text: bytes are tokens (V = 256), or GPT-2 BPE ids");
+  pre->add_option("--bpe-vocab", p.bpe_vocab,
+                  "With --text: GPT-2 vocab.json (tokens are BPE ids, V = its size)")
       ->check(CLI::ExistingFile);
   pre->add_option("--bpe-merges", p.bpe_merges, "With --text: GPT-2 merges.txt (give both files)")
       ->check(CLI::ExistingFile);
-  pre->add_flag("--targets", p.csv_targets, "CSV holds input/target line pairs (identity, mapping)");
+  pre->add_flag("--targets", p.csv_targets,
+                "CSV holds input/target line pairs (identity, mapping)");
   pre->add_option("--states", pa->states, "Stream: vocabulary V")->check(CLI::PositiveNumber);
-  pre->add_option("--order", pa->order, "Stream: chain order n (as `generate tokens`: at most 65536)")
+  pre->add_option("--order", pa->order,
+                  "Stream: chain order n (as `generate tokens`: at most 65536)")
       ->check(CLI::Range(Index{1}, Index{65536}));
-  pre->add_option("--temperature", pa->temperature, "Stream: softmax temperature")->check(CLI::PositiveNumber);
-  pre->add_option("--streams", pa->streams, "Stream: reference worker streams W")->check(CLI::PositiveNumber);
+  pre->add_option("--temperature", pa->temperature, "Stream: softmax temperature")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--streams", pa->streams, "Stream: reference worker streams W")
+      ->check(CLI::PositiveNumber);
   pre->add_option("--data-seed", pa->data_seed, "Stream: generator seed S0");
   pre->add_option("--updates", p.updates, "Optimiser updates")->check(CLI::PositiveNumber);
   pre->add_option("--batch", p.batch, "Sequences per update")->check(CLI::PositiveNumber);
-  pre->add_option("--context", p.context, "Sequence length (default: the data's; longer rows are split)")
+  pre->add_option("--context", p.context,
+                  "Sequence length (default: the data's; longer rows are split)")
       ->check(CLI::PositiveNumber);
   pre->add_option("--layers", p.lm.gpt.n_layer, "Transformer blocks")->check(CLI::PositiveNumber);
   pre->add_option("--embed", p.lm.gpt.n_embd, "Width C")->check(CLI::PositiveNumber);
   pre->add_option("--heads", p.lm.gpt.n_head, "Attention heads")->check(CLI::PositiveNumber);
-  pre->add_option("--inner", p.lm.gpt.n_inner, "MLP width (default 4 C)")->check(CLI::PositiveNumber);
-  pre->add_option("--vocab", p.lm.vocab, "Vocabulary (default: from the data)")->check(CLI::PositiveNumber);
-  pre->add_option("--activation", pa->activation, "MLP activation")->check(CLI::IsMember({"relu", "gelu"}));
+  pre->add_option("--inner", p.lm.gpt.n_inner, "MLP width (default 4 C)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--vocab", p.lm.vocab, "Vocabulary (default: from the data)")
+      ->check(CLI::PositiveNumber);
+  pre->add_option("--activation", pa->activation, "MLP activation")
+      ->check(CLI::IsMember({"relu", "gelu"}));
   pre->add_option("--dropout", pa->dropout, "Embedding, attention and residual dropout")
       ->check(CLI::Range(0.0, 0.999));
   pre->add_option("--lr", p.opt.lr, "Peak learning rate")->check(CLI::PositiveNumber);
   pre->add_option("--weight-decay", p.opt.weight_decay, "AdamW weight decay (all parameters)")
       ->check(CLI::NonNegativeNumber);
-  pre->add_option("--schedule", p.schedule,
-                  "paper: the reference's 2-GPU warm-up/decay scaled to --updates (warm-up updates/4, "
-                  "zero at 2x updates); linear: --warmup then linear decay to 0 at --decay-to")
+  pre->add_option(
+         "--schedule", p.schedule,
+         "paper: the reference's 2-GPU warm-up/decay scaled to --updates (warm-up updates/4, "
+         "zero at 2x updates); linear: --warmup then linear decay to 0 at --decay-to")
       ->check(CLI::IsMember({"paper", "linear"}));
-  pre->add_option("--warmup", p.warmup, "linear schedule: warm-up updates")->check(CLI::NonNegativeNumber);
+  pre->add_option("--warmup", p.warmup, "linear schedule: warm-up updates")
+      ->check(CLI::NonNegativeNumber);
   pre->add_option("--decay-to", p.decay_to, "linear schedule: update where lr reaches 0")
       ->check(CLI::PositiveNumber);
   pre->add_option("--holdout", p.holdout, "Last rows of the file kept for a validation loss")
       ->check(CLI::NonNegativeNumber);
-  pre->add_option("--log-every", p.log_every, "Updates per progress.csv row")->check(CLI::PositiveNumber);
+  pre->add_option("--log-every", p.log_every, "Updates per progress.csv row")
+      ->check(CLI::PositiveNumber);
   pre->add_option("--checkpoint-every", p.checkpoint_every, "Updates per checkpoint")
       ->check(CLI::PositiveNumber);
   pre->add_option("--seed", p.opt.seed, "Seed (init, dropout, data order)");
@@ -152,12 +166,15 @@ void setup(CLI::App& app, app::Context& ctx) {
 
   auto ta = std::make_shared<TrainArgs>();
   DtRunConfig& t = ta->run;
-  tr->add_option("--dataset", t.dataset, "D4RL-layout HDF5 dataset")->required()->check(CLI::ExistingFile);
+  tr->add_option("--dataset", t.dataset, "D4RL-layout HDF5 dataset")
+      ->required()
+      ->check(CLI::ExistingFile);
   tr->add_option("--env", t.env, "Evaluation environment (hopper, pendulum, ...)")->required();
   tr->add_option("--init", t.init, "GPT pre-training checkpoint (RUN_DIR/checkpoint.h5)")
       ->check(CLI::ExistingFile);
   tr->add_option("--updates", t.updates, "Optimiser updates")->check(CLI::PositiveNumber);
-  tr->add_option("--eval-every", t.eval_every, "Updates between evaluations")->check(CLI::PositiveNumber);
+  tr->add_option("--eval-every", t.eval_every, "Updates between evaluations")
+      ->check(CLI::PositiveNumber);
   tr->add_option("--eval-episodes", t.eval_episodes, "Episodes per evaluation")
       ->check(CLI::Range(Index{1}, Index{1000000000}));
   tr->add_option("--target", t.target, "Return to condition on (default: per environment)");
@@ -166,16 +183,19 @@ void setup(CLI::App& app, app::Context& ctx) {
   tr->add_option("--batch", t.train.batch, "Windows per update")->check(CLI::PositiveNumber);
   tr->add_option("--context", t.train.context, "Window length K")->check(CLI::PositiveNumber);
   tr->add_option("--lr", t.train.lr, "Learning rate")->check(CLI::PositiveNumber);
-  tr->add_option("--weight-decay", t.train.weight_decay, "AdamW weight decay")->check(CLI::NonNegativeNumber);
+  tr->add_option("--weight-decay", t.train.weight_decay, "AdamW weight decay")
+      ->check(CLI::NonNegativeNumber);
   tr->add_option("--eps", ta->eps, "AdamW eps (default 1e-6 with --init, 1e-8 without)")
       ->check(CLI::PositiveNumber);
   tr->add_option("--warmup", t.train.warmup, "Linear warm-up updates")->check(CLI::PositiveNumber);
-  tr->add_option("--clip", t.train.clip_norm, "Global gradient-norm clip")->check(CLI::PositiveNumber);
+  tr->add_option("--clip", t.train.clip_norm, "Global gradient-norm clip")
+      ->check(CLI::PositiveNumber);
   tr->add_option("--embed", t.embed, "Baseline width C")->check(CLI::PositiveNumber);
   tr->add_option("--layers", t.layers, "Baseline transformer blocks")->check(CLI::PositiveNumber);
   tr->add_option("--heads", t.heads, "Baseline attention heads")->check(CLI::PositiveNumber);
   tr->add_option("--dropout", t.dropout, "Residual/MLP dropout")->check(CLI::Range(0.0, 0.999));
-  tr->add_option("--seed", t.train.seed, "Seed (also picks the episodes of --fraction-mode random)");
+  tr->add_option("--seed", t.train.seed,
+                 "Seed (also picks the episodes of --fraction-mode random)");
   app::add_fraction_options(tr, t.data_fraction, ta->fraction_mode);
   tr->add_option("--threads", ta->threads, "1, or 2+ for two lanes splitting every batch")
       ->check(CLI::PositiveNumber);
@@ -201,7 +221,8 @@ void setup(CLI::App& app, app::Context& ctx) {
 #else
   (void)ctx;
   auto unavailable = [] {
-    fail<InvalidArgument>("synthrl", "this build has no HDF5 support (needed for runs and datasets)");
+    fail<InvalidArgument>("synthrl",
+                          "this build has no HDF5 support (needed for runs and datasets)");
   };
   pre->allow_extras();
   tr->allow_extras();

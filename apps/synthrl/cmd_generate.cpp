@@ -29,7 +29,8 @@ using synthrl::Index;
 using synthrl::InvalidArgument;
 using synthrl::TokenMat;
 
-[[noreturn]] void bad(const std::string& flag, const std::string& got, const std::string& expected) {
+[[noreturn]] void bad(const std::string& flag, const std::string& got,
+                      const std::string& expected) {
   throw InvalidArgument("generate: " + flag + " (got " + got + ", expected " + expected + ")");
 }
 
@@ -108,7 +109,8 @@ constexpr Index kI32 = std::numeric_limits<std::int32_t>::max();
 // ---------------------------------------------------------------------------------------------
 template <class Source>
 void emit_tokens(Source& src, const TokenOpts& o, bool targets, Format fmt,
-                 const std::vector<synthrl::DataAttribute>& attrs, const synthrl::app::Context& ctx) {
+                 const std::vector<synthrl::DataAttribute>& attrs,
+                 const synthrl::app::Context& ctx) {
   (void)attrs;
   const auto t0 = std::chrono::steady_clock::now();
   synthrl::ProgressBar bar("generate tokens", o.sequences, !ctx.quiet);
@@ -116,7 +118,8 @@ void emit_tokens(Source& src, const TokenOpts& o, bool targets, Format fmt,
   TokenMat x(chunk, o.length), y(targets ? chunk : 0, o.length);
   std::optional<synthrl::CsvSink> csv;
   TokenMat all_x, all_y;
-  if (fmt == Format::csv) csv.emplace(o.out);
+  if (fmt == Format::csv)
+    csv.emplace(o.out);
   else {
     all_x.resize(o.sequences, o.length);
     if (targets) all_y.resize(o.sequences, o.length);
@@ -144,11 +147,13 @@ void emit_tokens(Source& src, const TokenOpts& o, bool targets, Format fmt,
   }
   if (csv) csv->commit();
 #ifdef SYNTHRL_HAVE_HDF5
-  else synthrl::write_token_hdf5(o.out, all_x, all_y, attrs);
+  else
+    synthrl::write_token_hdf5(o.out, all_x, all_y, attrs);
 #endif
   bar.finish();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ctx.emit({{"rows", o.sequences}, {"seconds", s},
+  ctx.emit({{"rows", o.sequences},
+            {"seconds", s},
             {"rows_per_second", s > 0 ? static_cast<double>(o.sequences) / s : 0.0}});
 }
 
@@ -178,22 +183,26 @@ void run_tokens(const TokenOpts& o, const synthrl::app::Context& ctx) {
   const Format fmt = format_of(o.out);
   const bool targets = o.scheme == "identity" || o.scheme == "mapping";
   if (fmt == Format::hdf5)
-    check_memory(static_cast<double>(o.sequences) * static_cast<double>(o.length) * 4.0 *
-                     (targets ? 2 : 1),
-                 "--sequences");
+    check_memory(
+        static_cast<double>(o.sequences) * static_cast<double>(o.length) * 4.0 * (targets ? 2 : 1),
+        "--sequences");
   check_writable(o.out);
 
-  std::vector<synthrl::DataAttribute> attrs = {
-      {"kind", std::string("tokens")}, {"scheme", o.scheme},
-      {"sampling", std::string(o.fast ? "fast" : "exact")},
-      {"states", std::int64_t{o.states}}, {"length", std::int64_t{o.length}},
-      {"sequences", std::int64_t{o.sequences}}, {"streams", std::int64_t{o.streams}},
-      {"batch", std::int64_t{o.batch}}, {"seed", static_cast<std::int64_t>(o.seed)}};
+  std::vector<synthrl::DataAttribute> attrs = {{"kind", std::string("tokens")},
+                                               {"scheme", o.scheme},
+                                               {"sampling", std::string(o.fast ? "fast" : "exact")},
+                                               {"states", std::int64_t{o.states}},
+                                               {"length", std::int64_t{o.length}},
+                                               {"sequences", std::int64_t{o.sequences}},
+                                               {"streams", std::int64_t{o.streams}},
+                                               {"batch", std::int64_t{o.batch}},
+                                               {"seed", static_cast<std::int64_t>(o.seed)}};
   if (o.scheme == "mc") {
     attrs.push_back({"order", std::int64_t{o.order}});
     attrs.push_back({"temperature", tau});
   }
-  if (targets) attrs.push_back({"target_states", std::int64_t{o.scheme == "mapping" ? v2 : o.states}});
+  if (targets)
+    attrs.push_back({"target_states", std::int64_t{o.scheme == "mapping" ? v2 : o.states}});
   if (o.scheme == "mapping") attrs.push_back({"map_seed", static_cast<std::int64_t>(o.seed)});
 
   auto with_policy = [&](auto policy) {
@@ -232,8 +241,10 @@ void run_tokens(const TokenOpts& o, const synthrl::app::Context& ctx) {
       emit_tokens(src, o, true, fmt, attrs, ctx);
     }
   };
-  if (o.fast) with_policy(synthrl::FastSampling{});
-  else with_policy(synthrl::ExactSampling{});
+  if (o.fast)
+    with_policy(synthrl::FastSampling{});
+  else
+    with_policy(synthrl::ExactSampling{});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -243,21 +254,26 @@ void run_transitions(const TransitionOpts& o, const synthrl::app::Context& ctx) 
   if (o.scheme != "mdp" && o.scheme != "iid" && o.scheme != "identity" && o.scheme != "mapping")
     bad("--scheme", "'" + o.scheme + "'", "mdp, iid, identity or mapping");
   if (o.states < 1 || o.states > kI32) bad("--states", std::to_string(o.states), "in [1, 2^31-1]");
-  if (o.actions < 1 || o.actions > kI32) bad("--actions", std::to_string(o.actions), "in [1, 2^31-1]");
+  if (o.actions < 1 || o.actions > kI32)
+    bad("--actions", std::to_string(o.actions), "in [1, 2^31-1]");
   if (o.trajectories < 1) bad("--trajectories", std::to_string(o.trajectories), ">= 1");
   if (o.length < 1) bad("--length", std::to_string(o.length), ">= 1");
-  if (static_cast<double>(o.trajectories) * static_cast<double>(o.length) > static_cast<double>(kI32))
-    bad("--trajectories x --length", std::to_string(o.trajectories) + " x " + std::to_string(o.length),
-        "at most 2^31-1 steps");
-  if (o.start != "fixed" && o.start != "random") bad("--start", "'" + o.start + "'", "fixed or random");
+  if (static_cast<double>(o.trajectories) * static_cast<double>(o.length) >
+      static_cast<double>(kI32))
+    bad("--trajectories x --length",
+        std::to_string(o.trajectories) + " x " + std::to_string(o.length), "at most 2^31-1 steps");
+  if (o.start != "fixed" && o.start != "random")
+    bad("--start", "'" + o.start + "'", "fixed or random");
   if ((o.state_dim == 0) != (o.action_dim == 0) || o.state_dim < 0 || o.action_dim < 0)
-    bad("--state-dim/--action-dim", std::to_string(o.state_dim) + "/" + std::to_string(o.action_dim),
+    bad("--state-dim/--action-dim",
+        std::to_string(o.state_dim) + "/" + std::to_string(o.action_dim),
         "both given and >= 1, or neither");
   if (o.threads < 1) bad("--threads", std::to_string(o.threads), ">= 1");
   if (o.cache_mb < 1) bad("--cache-mb", std::to_string(o.cache_mb), ">= 1");
   if (o.seed > 0xFFFFFFFFull) bad("--seed", std::to_string(o.seed), "< 2^32 (a numpy seed)");
-  const double pt = parse_temperature("--policy-temperature",
-                                      o.policy_temperature.empty() ? o.temperature : o.policy_temperature, true);
+  const double pt =
+      parse_temperature("--policy-temperature",
+                        o.policy_temperature.empty() ? o.temperature : o.policy_temperature, true);
   const double tt = parse_temperature(
       "--transition-temperature",
       o.transition_temperature.empty() ? o.temperature : o.transition_temperature, true);
@@ -320,16 +336,18 @@ void run_transitions(const TransitionOpts& o, const synthrl::app::Context& ctx) 
         src.next(s, a, s2);
         src.targets(s, a, ts, ta);
       } else {
-        synthrl::MappingTransitions<synthrl::IidTransitions<P>> src(std::move(iid),
-                                                                    static_cast<std::uint32_t>(o.seed));
+        synthrl::MappingTransitions<synthrl::IidTransitions<P>> src(
+            std::move(iid), static_cast<std::uint32_t>(o.seed));
         src.next(s, a, s2);
         src.targets(s, a, ts, ta);
       }
     }
     bar.update(N);
   };
-  if (o.fast) fill(synthrl::FastSampling{});
-  else fill(synthrl::ExactSampling{});
+  if (o.fast)
+    fill(synthrl::FastSampling{});
+  else
+    fill(synthrl::ExactSampling{});
 
   if (fmt == Format::csv) {
     synthrl::CsvSink csv(o.out);
@@ -353,10 +371,13 @@ void run_transitions(const TransitionOpts& o, const synthrl::app::Context& ctx) 
   } else {
 #ifdef SYNTHRL_HAVE_HDF5
     std::vector<synthrl::DataAttribute> attrs = {
-        {"kind", std::string("transitions")}, {"scheme", o.scheme},
+        {"kind", std::string("transitions")},
+        {"scheme", o.scheme},
         {"sampling", std::string(o.fast ? "fast" : "exact")},
-        {"states", std::int64_t{o.states}}, {"actions", std::int64_t{o.actions}},
-        {"trajectories", std::int64_t{o.trajectories}}, {"length", std::int64_t{o.length}},
+        {"states", std::int64_t{o.states}},
+        {"actions", std::int64_t{o.actions}},
+        {"trajectories", std::int64_t{o.trajectories}},
+        {"length", std::int64_t{o.length}},
         {"seed", static_cast<std::int64_t>(o.seed)}};
     if (o.scheme == "mdp") {
       attrs.push_back({"policy_temperature", pt});
@@ -387,12 +408,14 @@ void run_transitions(const TransitionOpts& o, const synthrl::app::Context& ctx) 
   }
   bar.finish();
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ctx.emit({{"rows", N}, {"seconds", sec},
+  ctx.emit({{"rows", N},
+            {"seconds", sec},
             {"rows_per_second", sec > 0 ? static_cast<double>(N) / sec : 0.0}});
 }
 
 void setup(CLI::App& parent, synthrl::app::Context& ctx) {
-  auto* gen = parent.add_subcommand("generate", "Synthetic pre-training data (tokens or transitions)");
+  auto* gen =
+      parent.add_subcommand("generate", "Synthetic pre-training data (tokens or transitions)");
   gen->require_subcommand(1, 1);
 
   static TokenOpts to;
@@ -403,24 +426,31 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
   tok->add_option("--temperature", to.temperature, "Softmax temperature (> 0)")->default_val("1");
   tok->add_option("--length", to.length, "Tokens per sequence L")->required();
   tok->add_option("--sequences", to.sequences, "Number of sequences N")->required();
-  tok->add_option("--streams", to.streams, "Reference worker streams W (the data depend on it)")->default_val(8);
-  tok->add_option("--batch", to.batch, "Sequences per iteration (a multiple of --streams)")->default_val(256);
+  tok->add_option("--streams", to.streams, "Reference worker streams W (the data depend on it)")
+      ->default_val(8);
+  tok->add_option("--batch", to.batch, "Sequences per iteration (a multiple of --streams)")
+      ->default_val(256);
   tok->add_option("--seed", to.seed, "Seed S0")->default_val(666);
-  tok->add_option("--target-states", to.target_states, "Target vocabulary of the mapping task (default V)");
+  tok->add_option("--target-states", to.target_states,
+                  "Target vocabulary of the mapping task (default V)");
   tok->add_option("--out", to.out, "Output file (.csv or .h5)")->required();
   tok->add_flag("--fast", to.fast, "Fast sampling (same distributions, not the reference bits)");
   tok->add_option("--threads", to.threads, "Worker threads (output does not depend on it)");
-  tok->add_option("--cache-mb", to.cache_mb, "Memory budget of the transition rows (MB)")->default_val(1024);
+  tok->add_option("--cache-mb", to.cache_mb, "Memory budget of the transition rows (MB)")
+      ->default_val(1024);
   tok->callback([&ctx] { run_tokens(to, ctx); });
 
   static TransitionOpts tr;
-  auto* trn = gen->add_subcommand("transitions", "(state, action, next state) data for CQL pre-training");
+  auto* trn =
+      gen->add_subcommand("transitions", "(state, action, next state) data for CQL pre-training");
   trn->add_option("--scheme", tr.scheme, "mdp | iid | identity | mapping")->required();
   trn->add_option("--states", tr.states, "Number of states S")->required();
   trn->add_option("--actions", tr.actions, "Number of actions A")->required();
-  auto* t1 = trn->add_option("--temperature", tr.temperature, "Both temperatures (> 0 or inf)")->default_val("1");
+  auto* t1 = trn->add_option("--temperature", tr.temperature, "Both temperatures (> 0 or inf)")
+                 ->default_val("1");
   auto* t2 = trn->add_option("--policy-temperature", tr.policy_temperature, "Policy temperature");
-  auto* t3 = trn->add_option("--transition-temperature", tr.transition_temperature, "Transition temperature");
+  auto* t3 = trn->add_option("--transition-temperature", tr.transition_temperature,
+                             "Transition temperature");
   t1->excludes(t2);
   t1->excludes(t3);
   trn->add_option("--trajectories", tr.trajectories, "Number of trajectories J")->required();
@@ -432,7 +462,8 @@ void setup(CLI::App& parent, synthrl::app::Context& ctx) {
   trn->add_option("--out", tr.out, "Output file (.csv or .h5)")->required();
   trn->add_flag("--fast", tr.fast, "Fast sampling (same distributions, not the reference bits)");
   trn->add_option("--threads", tr.threads, "Worker threads (output does not depend on it)");
-  trn->add_option("--cache-mb", tr.cache_mb, "Memory budget of the cached rows (MB)")->default_val(1024);
+  trn->add_option("--cache-mb", tr.cache_mb, "Memory budget of the cached rows (MB)")
+      ->default_val(1024);
   trn->callback([&ctx] { run_transitions(tr, ctx); });
 }
 }  // namespace

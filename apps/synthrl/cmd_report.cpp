@@ -18,9 +18,9 @@
 #include <sstream>
 
 #include "command.hpp"
-#include "synthrl/core/check.hpp"  // before gnuplot.hpp, which uses fail<>
 #include "gnuplot.hpp"
 #include "runs.hpp"
+#include "synthrl/core/check.hpp"  // before gnuplot.hpp, which uses fail<>
 #include "synthrl/eval/aggregate_metrics.hpp"
 #include "synthrl/eval/bootstrap.hpp"
 #include "synthrl/eval/report.hpp"
@@ -311,7 +311,9 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
   auto o = std::make_shared<Opts>();
   auto* cmd = parent.add_subcommand(
       "plot", "Learning curves (mean ± std over seeds; --iqm: IQM over datasets) with gnuplot");
-  cmd->add_option("runs", o->dirs, "Directories holding run directories")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("runs", o->dirs, "Directories holding run directories")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", o->out, "Output image (.png or .svg)")->required();
   cmd->add_option("--column", o->column, "progress.csv column to plot");
   cmd->add_option("--title", o->title, "Figure title");
@@ -333,8 +335,9 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
       const auto run = synthrl::RunDir::read_only(r.dir);
       // Runs without the column (e.g. pre-training runs, which log losses only) are not curves.
       const auto& rows = run.rows();
-      const bool has = !rows.empty() && std::any_of(rows.front().values.begin(), rows.front().values.end(),
-                                                    [&](const auto& kv) { return kv.first == o->column; });
+      const bool has =
+          !rows.empty() && std::any_of(rows.front().values.begin(), rows.front().values.end(),
+                                       [&](const auto& kv) { return kv.first == o->column; });
       if (!has) {
         ++without;
         continue;
@@ -352,7 +355,9 @@ void setup_plot(CLI::App& parent, synthrl::app::Context& ctx) {
                 << "\" left out; " << with_nan << " run(s) with NaN values"
                 << (with_nan ? " (first: " + first_nan + ")" : std::string()) << "\n";
     if (curves.empty())
-      synthrl::fail<synthrl::DataError>("synthrl plot", "no progress.csv with column \"" + o->column + "\" under the given directories");
+      synthrl::fail<synthrl::DataError>(
+          "synthrl plot",
+          "no progress.csv with column \"" + o->column + "\" under the given directories");
     const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
     const fs::path data_dir = dir / (out.stem().string() + "_data");
     // A failed plot leaves nothing behind: no image, and no data folder it created.

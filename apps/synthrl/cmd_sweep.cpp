@@ -48,7 +48,10 @@ bool run_cell(const SweepCell& c, int threads) {
   fs::create_directories(c.dir);
   const fs::path log = c.dir / "log.txt";
   synthrl::JsonObject cell;
-  cell.set("dataset", c.dataset).set("variant", c.variant).set("seed", c.seed).set("index", static_cast<std::int64_t>(c.index))
+  cell.set("dataset", c.dataset)
+      .set("variant", c.variant)
+      .set("seed", c.seed)
+      .set("index", static_cast<std::int64_t>(c.index))
       .raw("data_fraction", synthrl::format_fraction(c.data_fraction));
   if (c.has_pretrain) cell.set("pretrain", c.pretrain.dir.string());
   synthrl::write_file_atomic((c.dir / "cell.json").string(), cell.dump(2) + "\n");
@@ -176,31 +179,42 @@ void setup(CLI::App& parent, Context& ctx) {
     bool dry = false;
   };
   auto o = std::make_shared<Opts>();
-  auto* cmd = parent.add_subcommand("sweep", "Grid of runs (datasets x variants x data fractions x seeds) on a local pool of processes or a Slurm job array");
+  auto* cmd = parent.add_subcommand("sweep",
+                                    "Grid of runs (datasets x variants x data fractions x seeds) "
+                                    "on a local pool of processes or a Slurm job array");
   cmd->add_option("sweep", o->file, "SWEEP.json")->required()->check(CLI::ExistingFile);
   cmd->add_option("--jobs", o->jobs, "Runs at once on this machine")->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", o->threads, "Threads per run (default: cores / jobs)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", o->threads, "Threads per run (default: cores / jobs)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--slurm", o->slurm, "Write a Slurm job-array script here instead of running");
-  cmd->add_option("--cell", o->cell, "Run only this cell (used by the Slurm array)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--cell", o->cell, "Run only this cell (used by the Slurm array)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Override the sweep's output directory");
   cmd->add_flag("--dry-run", o->dry, "Print the plan (cells and commands) as JSON");
   cmd->callback([o, &ctx] {
     const auto t0 = std::chrono::steady_clock::now();
     const SweepPlan plan = plan_sweep(o->file, o->out);
     const fs::path sweep_file = fs::absolute(o->file);
-    const std::string slurm_out = o->slurm.empty() ? std::string() : fs::absolute(o->slurm).string();
+    const std::string slurm_out =
+        o->slurm.empty() ? std::string() : fs::absolute(o->slurm).string();
     fs::current_path(plan.base);  // the plan's relative paths are relative to the sweep file
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     const int threads = o->threads > 0 ? o->threads : std::max(1, cores / o->jobs);
     if (o->dry) {
       nlohmann::json cells = nlohmann::json::array();
       for (const auto& c : plan.cells) {
-        nlohmann::json jc = {{"index", c.index}, {"dataset", c.dataset}, {"variant", c.variant},
-                             {"seed", c.seed}, {"data_fraction", c.data_fraction}, {"dir", c.dir.string()},
+        nlohmann::json jc = {{"index", c.index},
+                             {"dataset", c.dataset},
+                             {"variant", c.variant},
+                             {"seed", c.seed},
+                             {"data_fraction", c.data_fraction},
+                             {"dir", c.dir.string()},
                              {"train", c.train.args}};
         if (c.has_pretrain)
-          jc["pretrain"] = {{"hash", c.pretrain.hash}, {"dir", c.pretrain.dir.string()},
-                            {"generate", c.pretrain.steps[0].args}, {"pretrain", c.pretrain.steps[1].args}};
+          jc["pretrain"] = {{"hash", c.pretrain.hash},
+                            {"dir", c.pretrain.dir.string()},
+                            {"generate", c.pretrain.steps[0].args},
+                            {"pretrain", c.pretrain.steps[1].args}};
         cells.push_back(jc);
       }
       ctx.emit({{"cells", cells}, {"threads_per_run", threads}});
@@ -217,13 +231,16 @@ void setup(CLI::App& parent, Context& ctx) {
       const std::string script = slurm_script(plan, sweep_file, o->threads);  // fields checked
       fs::create_directories(plan.out / "slurm");  // Slurm does not create --output directories
       synthrl::write_file_atomic(slurm_out, script);
-      fs::permissions(slurm_out, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
-      ctx.emit({{"slurm", slurm_out}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
+      fs::permissions(slurm_out, fs::perms::owner_exec | fs::perms::group_exec,
+                      fs::perm_options::add);
+      ctx.emit(
+          {{"slurm", slurm_out}, {"array_tasks", plan.cells.size()}, {"out", plan.out.string()}});
       return;
     }
     if (o->cell >= 0) {
       if (static_cast<std::size_t>(o->cell) >= plan.cells.size())
-        synthrl::fail<synthrl::InvalidArgument>("synthrl sweep", "--cell", o->cell, "< " + std::to_string(plan.cells.size()));
+        synthrl::fail<synthrl::InvalidArgument>("synthrl sweep", "--cell", o->cell,
+                                                "< " + std::to_string(plan.cells.size()));
       const bool ran = run_cell(plan.cells[static_cast<std::size_t>(o->cell)], threads);
       ctx.emit({{"cell", o->cell}, {"status", ran ? "done" : "skipped"}});
       return;
@@ -251,8 +268,13 @@ void setup(CLI::App& parent, Context& ctx) {
           bar.update(static_cast<std::int64_t>(++finished), "skipped finished cell");
         } else {
           fs::create_directories(c.dir);
-          std::vector<std::string> args = {"--quiet", "sweep", sweep_file.string(), "--cell",
-                                           std::to_string(c.index), "--threads", std::to_string(threads)};
+          std::vector<std::string> args = {"--quiet",
+                                           "sweep",
+                                           sweep_file.string(),
+                                           "--cell",
+                                           std::to_string(c.index),
+                                           "--threads",
+                                           std::to_string(threads)};
           if (!o->out.empty()) args.insert(args.end(), {"--out", plan.out.string()});  // absolute
           running[spawn(args, c.dir / "log.txt")] = c.index;
         }
@@ -262,11 +284,17 @@ void setup(CLI::App& parent, Context& ctx) {
       reap();
     }
     bar.finish();
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ctx.emit({{"cells", plan.cells.size()}, {"skipped", skipped}, {"failed", failed}, {"seconds", secs},
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ctx.emit({{"cells", plan.cells.size()},
+              {"skipped", skipped},
+              {"failed", failed},
+              {"seconds", secs},
               {"out", plan.out.string()}});
     if (!failed.empty())
-      synthrl::fail<synthrl::IoError>("synthrl sweep", std::to_string(failed.size()) + " cell(s) failed; see log.txt in their run directories");
+      synthrl::fail<synthrl::IoError>(
+          "synthrl sweep",
+          std::to_string(failed.size()) + " cell(s) failed; see log.txt in their run directories");
   });
 }
 }  // namespace

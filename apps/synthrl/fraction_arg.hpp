@@ -28,14 +28,16 @@ inline CLI::Validator fraction_validator() {
 
 /// Adds both options to a `train` sub-command; `mode` holds "first" or "random".
 inline void add_fraction_options(CLI::App* cmd, double& fraction, std::string& mode) {
-  cmd->add_option("--data-fraction", fraction,
-                  "Fine-tune on this fraction of the dataset's episodes: ceil(x * episodes), at least 1")
+  cmd->add_option(
+         "--data-fraction", fraction,
+         "Fine-tune on this fraction of the dataset's episodes: ceil(x * episodes), at least 1")
       ->capture_default_str()
       ->check(fraction_validator());
-  cmd->add_option("--fraction-mode", mode,
-                  "first: the first episodes in file order; random: a uniform subset drawn with --seed; "
-                  "reference: the paper's rule, one subset for every seed (np.random.seed(0), int(x * n) "
-                  "of the n trajectories for DT, of the n transitions for CQL)")
+  cmd->add_option(
+         "--fraction-mode", mode,
+         "first: the first episodes in file order; random: a uniform subset drawn with --seed; "
+         "reference: the paper's rule, one subset for every seed (np.random.seed(0), int(x * n) "
+         "of the n trajectories for DT, of the n transitions for CQL)")
       ->capture_default_str()
       ->check(CLI::IsMember({"first", "random", "reference"}));
 }

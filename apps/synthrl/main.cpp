@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
   synthrl::app::Context ctx;
   CLI::App app{"synthrl: synthetic pre-training for offline reinforcement learning", "synthrl"};
   app.set_version_flag("--version", std::string("synthrl ") + synthrl::kVersion);
-  app.add_flag("--quiet", ctx.quiet, "No progress output on stderr (before or after the sub-command)");
+  app.add_flag("--quiet", ctx.quiet,
+               "No progress output on stderr (before or after the sub-command)");
   app.require_subcommand(0, 1);
   app.fallthrough();  // sub-commands (created below) pass --quiet and --version up to here
   for (auto& [name, setup] : synthrl::app::registry()) setup(app, ctx);

@@ -24,7 +24,7 @@ struct RunInfo {
   std::string dataset, variant;
   std::int64_t seed = 0;
   double data_fraction = 1.0;  // fraction of the offline data fine-tuned on
-  nlohmann::json summary;  // empty when the run has no summary.json yet
+  nlohmann::json summary;      // empty when the run has no summary.json yet
 
   /// The variant, tagged " frac<x>" when the run used a fraction x < 1 of the data, so that tables
   /// and plots over mixed fractions never pool them into one entry.
@@ -61,8 +61,9 @@ inline nlohmann::json read_json_file(const std::filesystem::path& p) {
 inline RunInfo describe_run(const std::filesystem::path& dir) {
   RunInfo r;
   r.dir = dir;
-  nlohmann::json cfg = std::filesystem::exists(dir / "config.json") ? read_json_file(dir / "config.json")
-                                                                     : nlohmann::json::object();
+  nlohmann::json cfg = std::filesystem::exists(dir / "config.json")
+                           ? read_json_file(dir / "config.json")
+                           : nlohmann::json::object();
   auto str = [](const nlohmann::json& j, const char* k) {
     return j.contains(k) && j[k].is_string() ? j[k].get<std::string>() : std::string();
   };
@@ -83,16 +84,19 @@ inline RunInfo describe_run(const std::filesystem::path& dir) {
       r.variant = str(cfg, "algorithm");
       if (!str(cfg, "init").empty()) r.variant += "+pretrained";
     }
-    r.seed = cfg.contains("seed") && cfg["seed"].is_number_integer() ? cfg["seed"].get<std::int64_t>() : 0;
+    r.seed = cfg.contains("seed") && cfg["seed"].is_number_integer()
+                 ? cfg["seed"].get<std::int64_t>()
+                 : 0;
   }
   if (cfg.contains("data_fraction") && cfg["data_fraction"].is_number())
     r.data_fraction = cfg["data_fraction"].get<double>();
   if (!(r.data_fraction > 0.0 && r.data_fraction <= 1.0))
-    fail<DataError>("describe_run", "data_fraction " + std::to_string(r.data_fraction) + " of " + dir.string() +
-                                        " is not in (0, 1]");
+    fail<DataError>("describe_run", "data_fraction " + std::to_string(r.data_fraction) + " of " +
+                                        dir.string() + " is not in (0, 1]");
   if (r.dataset.empty()) r.dataset = dir.parent_path().filename().string();
   if (r.variant.empty()) r.variant = "run";
-  if (std::filesystem::exists(dir / "summary.json")) r.summary = read_json_file(dir / "summary.json");
+  if (std::filesystem::exists(dir / "summary.json"))
+    r.summary = read_json_file(dir / "summary.json");
   return r;
 }
 

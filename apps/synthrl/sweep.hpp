@@ -57,8 +57,8 @@ struct SweepStep {
 
 struct PretrainPlan {
   std::string hash;
-  std::filesystem::path dir;           // <out>/_pretrain/<hash>
-  std::vector<SweepStep> steps;        // generate, pretrain
+  std::filesystem::path dir;     // <out>/_pretrain/<hash>
+  std::vector<SweepStep> steps;  // generate, pretrain
   std::filesystem::path checkpoint() const { return dir / "run" / "checkpoint.h5"; }
   std::filesystem::path done_marker() const { return dir / "DONE"; }
 };
@@ -110,7 +110,8 @@ inline void append_flags(std::vector<std::string>& args, const nlohmann::json& f
       args.push_back("--" + k);
       args.push_back(v.dump());
     } else {
-      fail<InvalidArgument>("synthrl sweep", where + "." + k, v.dump(), "a string, number or boolean");
+      fail<InvalidArgument>("synthrl sweep", where + "." + k, v.dump(),
+                            "a string, number or boolean");
     }
   }
 }
@@ -121,7 +122,9 @@ inline void append_flags(std::vector<std::string>& args, const nlohmann::json& f
 inline std::string safe_label(const std::string& s) {
   std::string o = s;
   for (char& c : o)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' || c == '.')) c = '_';
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '+' ||
+          c == '.'))
+      c = '_';
   return o;
 }
 
@@ -145,7 +148,9 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
   const nlohmann::json j = read_json_file(sweep_file);
   const char* where = "synthrl sweep";
   auto need = [&](const char* key) -> const nlohmann::json& {
-    if (!j.contains(key)) fail<InvalidArgument>(where, std::string("missing key \"") + key + "\" in " + sweep_file.string());
+    if (!j.contains(key))
+      fail<InvalidArgument>(where,
+                            std::string("missing key \"") + key + "\" in " + sweep_file.string());
     return j[key];
   };
   SweepPlan p;
@@ -155,21 +160,27 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
   p.name = j.value("name", sweep_file.stem().string());
   p.base = std::filesystem::absolute(sweep_file).parent_path();
   auto resolve = [](const std::string& s) { return std::filesystem::path(s).lexically_normal(); };
-  p.out = out_override.empty() ? resolve(j.value("out", std::string("runs"))) : std::filesystem::absolute(out_override);
+  p.out = out_override.empty() ? resolve(j.value("out", std::string("runs")))
+                               : std::filesystem::absolute(out_override);
   p.slurm = j.value("slurm", nlohmann::json::object());
   const auto& datasets = need("datasets");
   const auto& variants = need("variants");
   const auto& seeds = need("seeds");
-  if (!datasets.is_array() || datasets.empty()) fail<InvalidArgument>(where, "datasets", datasets.dump(), "a non-empty array");
-  if (!variants.is_array() || variants.empty()) fail<InvalidArgument>(where, "variants", variants.dump(), "a non-empty array");
-  if (!seeds.is_array() || seeds.empty()) fail<InvalidArgument>(where, "seeds", seeds.dump(), "a non-empty array of integers");
+  if (!datasets.is_array() || datasets.empty())
+    fail<InvalidArgument>(where, "datasets", datasets.dump(), "a non-empty array");
+  if (!variants.is_array() || variants.empty())
+    fail<InvalidArgument>(where, "variants", variants.dump(), "a non-empty array");
+  if (!seeds.is_array() || seeds.empty())
+    fail<InvalidArgument>(where, "seeds", seeds.dump(), "a non-empty array of integers");
   const nlohmann::json train = j.value("train", nlohmann::json::object());
   // The data-ratio axis: a number or a non-empty array of numbers in (0, 1], distinct.
   std::vector<double> fractions;
   if (j.contains("data_fraction")) {
     const auto& f = j["data_fraction"];
     const nlohmann::json list = f.is_array() ? f : nlohmann::json::array({f});
-    if (list.empty()) fail<InvalidArgument>(where, "data_fraction", f.dump(), "a number or a non-empty array of numbers in (0, 1]");
+    if (list.empty())
+      fail<InvalidArgument>(where, "data_fraction", f.dump(),
+                            "a number or a non-empty array of numbers in (0, 1]");
     for (const auto& x : list) {
       if (!x.is_number() || !(x.get<double>() > 0.0 && x.get<double>() <= 1.0))
         fail<InvalidArgument>(where, "data_fraction", x.dump(), "a number in (0, 1]");
@@ -203,9 +214,11 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
 
   for (const auto& d : datasets) {
     if (!d.contains("file") || !d.contains("env"))
-      fail<InvalidArgument>(where, "dataset entry", d.dump(), "an object with \"file\" and \"env\"");
+      fail<InvalidArgument>(where, "dataset entry", d.dump(),
+                            "an object with \"file\" and \"env\"");
     const std::string env = d["env"].get<std::string>();
-    const std::string dname = d.value("name", std::filesystem::path(d["file"].get<std::string>()).stem().string());
+    const std::string dname =
+        d.value("name", std::filesystem::path(d["file"].get<std::string>()).stem().string());
     const auto file = resolve(d["file"].get<std::string>());
     check_cell_name("dataset name", dname);
     if (std::find(dataset_names.begin(), dataset_names.end(), dname) != dataset_names.end())
@@ -213,7 +226,8 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
                             "distinct dataset names");
     dataset_names.push_back(dname);
     for (const auto& v : variants) {
-      if (!v.contains("name")) fail<InvalidArgument>(where, "variant entry", v.dump(), "an object with \"name\"");
+      if (!v.contains("name"))
+        fail<InvalidArgument>(where, "variant entry", v.dump(), "an object with \"name\"");
       const std::string vname = v["name"].get<std::string>();
       check_cell_name("variant name", vname);
       if (dataset_names.size() == 1) {
@@ -224,7 +238,8 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
       }
       const bool pre = v.contains("generate") || v.contains("pretrain");
       if (pre && !(v.contains("generate") && v.contains("pretrain")))
-        fail<InvalidArgument>(where, "variant " + vname, "only one of generate/pretrain", "both \"generate\" and \"pretrain\"");
+        fail<InvalidArgument>(where, "variant " + vname, "only one of generate/pretrain",
+                              "both \"generate\" and \"pretrain\"");
       if (v.contains("train")) no_fraction_flag(v["train"], "variant " + vname + " train");
       for (const auto& [frac, seed] : grid) {
         SweepCell c;
@@ -239,9 +254,12 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
         c.train.args = {"--quiet", "train", p.algorithm, "--dataset", file.string(), "--env", env};
         if (pre) {
           c.has_pretrain = true;
-          const std::int64_t pseed = j.contains("pretrain_seed") ? j["pretrain_seed"].get<std::int64_t>() : c.seed;
-          nlohmann::json key = {{"algorithm", p.algorithm}, {"generate", v["generate"]},
-                                {"pretrain", v["pretrain"]}, {"seed", pseed}};
+          const std::int64_t pseed =
+              j.contains("pretrain_seed") ? j["pretrain_seed"].get<std::int64_t>() : c.seed;
+          nlohmann::json key = {{"algorithm", p.algorithm},
+                                {"generate", v["generate"]},
+                                {"pretrain", v["pretrain"]},
+                                {"seed", pseed}};
           if (p.algorithm == "cql") key["env"] = env;  // critics are sized to the task
           c.pretrain.hash = fnv1a_hex(key.dump());
           c.pretrain.dir = p.out / "_pretrain" / c.pretrain.hash;
@@ -252,15 +270,18 @@ inline SweepPlan plan_sweep_json(const std::filesystem::path& sweep_file,
           SweepStep ptr{{"--quiet", "pretrain", pre_cmd, "--data", data.string()}};
           if (p.algorithm == "cql") ptr.args.insert(ptr.args.end(), {"--env", env});
           append_flags(ptr.args, v["pretrain"], "pretrain");
-          ptr.args.insert(ptr.args.end(), {"--seed", std::to_string(pseed), "--out", (c.pretrain.dir / "run").string()});
+          ptr.args.insert(ptr.args.end(), {"--seed", std::to_string(pseed), "--out",
+                                           (c.pretrain.dir / "run").string()});
           c.pretrain.steps = {gen, ptr};
           c.train.args.insert(c.train.args.end(), {"--init", c.pretrain.checkpoint().string()});
         }
         nlohmann::json merged = train;
         if (v.contains("train")) merged.merge_patch(v["train"]);
         append_flags(c.train.args, merged, "train");
-        if (frac != 1.0) c.train.args.insert(c.train.args.end(), {"--data-fraction", format_fraction(frac)});
-        c.train.args.insert(c.train.args.end(), {"--seed", std::to_string(c.seed), "--out", c.dir.string()});
+        if (frac != 1.0)
+          c.train.args.insert(c.train.args.end(), {"--data-fraction", format_fraction(frac)});
+        c.train.args.insert(c.train.args.end(),
+                            {"--seed", std::to_string(c.seed), "--out", c.dir.string()});
         p.cells.push_back(std::move(c));
       }
     }

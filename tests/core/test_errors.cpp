@@ -30,8 +30,7 @@ TEST_CASE("Error: every class is catchable as synthrl::Error and as its std base
 TEST_CASE("check: shapes and finiteness", "[core]") {
   Mat<double> m = Mat<double>::Zero(2, 3);
   CHECK_NOTHROW(check_shape("f", "m", m, 2, 3));
-  CHECK_THROWS_WITH(check_shape("f", "m", m, 3, 3),
-                    "f: m shape (got (2, 3), expected (3, 3))");
+  CHECK_THROWS_WITH(check_shape("f", "m", m, 3, 3), "f: m shape (got (2, 3), expected (3, 3))");
   CHECK_THROWS_AS(check_cols("f", "m", m, 4), InvalidArgument);
   m(1, 2) = std::nan("");
   CHECK_THROWS_AS(check_finite("f", "m", m), DataError);

@@ -27,8 +27,10 @@ TEST_CASE("LaneHelp: a lane done with its task runs the other's offered pieces",
                      [&] { other = std::this_thread::get_id(); });
           ++offers;
           if (mine != main_id) ++mine_elsewhere;
-          if (other == main_id) ++here;
-          else ++helped;
+          if (other == main_id)
+            ++here;
+          else
+            ++helped;
         }
       },
       [](LaneHelp::Side&) {});
@@ -51,7 +53,10 @@ TEST_CASE("LaneHelp: one lane runs the other piece first, in place", "[core][lan
   LaneHelp help;
   std::vector<int> order;
   help.run(
-      lanes, [&](LaneHelp::Side& side) { side.split([&] { order.push_back(1); }, [&] { order.push_back(2); }); },
+      lanes,
+      [&](LaneHelp::Side& side) {
+        side.split([&] { order.push_back(1); }, [&] { order.push_back(2); });
+      },
       [&](LaneHelp::Side&) { order.push_back(3); });
   CHECK(order == std::vector<int>{2, 1, 3});
   LaneHelp::Side none;

@@ -26,7 +26,8 @@ TEST_CASE("Rng: discard(n) equals n draws", "[core][rng]") {
   CHECK(a.bits() == b.bits());
 }
 
-TEST_CASE("Rng: fill_bits(n) gives the next n draws and leaves the stream after them", "[core][rng]") {
+TEST_CASE("Rng: fill_bits(n) gives the next n draws and leaves the stream after them",
+          "[core][rng]") {
   for (std::size_t n : {0u, 1u, 3u, 4u, 5u, 8u, 17u, 1000u}) {
     Rng a(8, 2), b(8, 2);
     std::vector<std::uint64_t> bulk(n + 1, 0);

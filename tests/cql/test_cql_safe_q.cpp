@@ -239,17 +239,16 @@ TEST_CASE("Safe Q on negative rewards with terminals: like no clamp; 100 x max r
   const Learned safe = train_reach<SafeQTarget>(cfg, data, updates);
   const Learned plain = train_reach<PlainTarget>(cfg, data, updates);
   const Learned old = train_reach<SafeQTarget>(cfg, data, updates, old_q_max);
-  INFO("return / mean Q on data: new Safe Q " << safe.ret << " / " << safe.q_data
-                                              << ", no clamp " << plain.ret << " / "
-                                              << plain.q_data << ", old clamp " << old.ret
-                                              << " / " << old.q_data);
+  INFO("return / mean Q on data: new Safe Q " << safe.ret << " / " << safe.q_data << ", no clamp "
+                                              << plain.ret << " / " << plain.q_data
+                                              << ", old clamp " << old.ret << " / " << old.q_data);
   // Measured (seed 2): new Safe Q -5.90 / -27.93, no clamp -5.82 / -27.92, old clamp
   // -30.1 / -103.4 (seeds 0-4: new and no clamp within 0.08 of each other, old -27 to -34).
   CHECK(safe.q_max == 0.0);
   CHECK(std::isinf(plain.q_max));
   CHECK(std::abs(safe.ret - plain.ret) < 0.5);
   CHECK(std::abs(safe.q_data - plain.q_data) < 0.05 * std::abs(plain.q_data));
-  CHECK(plain.ret > -9.0);             // the goal is reached
+  CHECK(plain.ret > -9.0);                // the goal is reached
   CHECK(plain.q_data > 0.5 * old_q_max);  // learned values near the true ones, above -50
   // The old clamp: every non-terminal target at most -1 + 0.99 (-100), so Q sits below the
   // clamp, carries only the next reward, and the policy drifts to a wall.

@@ -46,7 +46,9 @@ std::vector<float> all_params(const fs::path& ckpt) {
   CheckpointReader r(ckpt.string());
   L.visit_modules([&](std::string_view name, auto& m) { r.load_module(std::string(name), m); });
   L.visit_modules([&](std::string_view, auto& m) {
-    m.visit_params([&](std::string_view, auto& v, auto&) { out.insert(out.end(), v.data(), v.data() + v.size()); });
+    m.visit_params([&](std::string_view, auto& v, auto&) {
+      out.insert(out.end(), v.data(), v.data() + v.size());
+    });
   });
   return out;
 }
@@ -137,7 +139,8 @@ TEST_CASE("CQL input checks: dims, architecture of an init checkpoint", "[cql]")
   CqlConfig cfg = tiny_config();
   CqlConfig wrong = cfg;
   wrong.obs_dim = 4;
-  CHECK_THROWS_AS(make_cql_data<float>(ds, env.action_low(), env.action_high(), wrong), InvalidArgument);
+  CHECK_THROWS_AS(make_cql_data<float>(ds, env.action_low(), env.action_high(), wrong),
+                  InvalidArgument);
   const auto data = make_cql_data<float>(ds, env.action_low(), env.action_high(), cfg);
   CHECK(data.act.cwiseAbs().maxCoeff() <= 0.999f);
   // A checkpoint whose critics have other hidden sizes is rejected with DataError.
@@ -197,7 +200,9 @@ TEST_CASE("ForwardDynamicsPretrainer: loss falls, Q heads untouched, lanes agree
     CHECK(L.target(1).net().layer(0).weight() == L.critic(1).net().layer(0).weight());
     params->clear();
     L.visit_modules([&](std::string_view, auto& m) {
-      m.visit_params([&](std::string_view, auto& v, auto&) { params->insert(params->end(), v.data(), v.data() + v.size()); });
+      m.visit_params([&](std::string_view, auto& v, auto&) {
+        params->insert(params->end(), v.data(), v.data() + v.size());
+      });
     });
   };
   std::vector<float> p1, p2;
@@ -288,8 +293,8 @@ TEST_CASE("CqlTrainer: beats the behaviour policy and untrained networks on Pend
       tr.step();
       if (u == 3000 || u == 4000) score += 0.5 * tr.evaluate(env, 10, u / 1000);
     }
-    INFO("seed " << seed << ": untrained " << untrained << ", trained " << score
-                 << ", behaviour " << behaviour);
+    INFO("seed " << seed << ": untrained " << untrained << ", trained " << score << ", behaviour "
+                 << behaviour);
     CHECK(untrained < pass);  // the pass mark is out of reach without learning
     CHECK(score > pass);
   }

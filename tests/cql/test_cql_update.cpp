@@ -93,8 +93,8 @@ double rel_err(const A& a, const Mat<double>& b, double atol = 1e-12) {
   double worst = 0;
   for (Index i = 0; i < b.rows(); ++i)
     for (Index j = 0; j < b.cols(); ++j)
-      worst = std::max(worst, std::abs(static_cast<double>(a(i, j)) - b(i, j)) /
-                                  (std::abs(b(i, j)) + floor));
+      worst = std::max(
+          worst, std::abs(static_cast<double>(a(i, j)) - b(i, j)) / (std::abs(b(i, j)) + floor));
   return worst;
 }
 
@@ -224,8 +224,8 @@ void run_pretrain_oracle(int threads, double tol, double atol, double grad_tol) 
   ForwardDynamicsConfig pc;
   pc.batch = dim(3);
   pc.threads = threads;
-  ForwardDynamicsPretrainer<T> pre(L.critic(0), L.critic(1), L.q_optimizer(),
-                                   {s, a, s2, &st, &at}, pc);
+  ForwardDynamicsPretrainer<T> pre(L.critic(0), L.critic(1), L.q_optimizer(), {s, a, s2, &st, &at},
+                                   pc);
   for (int step = 0; step < static_cast<int>(dim(4)); ++step) {
     const std::string t = "step" + std::to_string(step) + ".";
     INFO("step " << step);
@@ -399,7 +399,8 @@ double fd_check(Learner& L, FdSetup& s, Which which, Loss loss, int* checked) {
   L.visit_modules([&](std::string_view mod, auto& m) {
     if (!which(mod)) return;
     m.visit_params([&](std::string_view, auto& value, auto& grad) {
-      for (Index i = 0; i < value.size(); ++i) coords.emplace_back(value.data() + i, grad.data()[i]);
+      for (Index i = 0; i < value.size(); ++i)
+        coords.emplace_back(value.data() + i, grad.data()[i]);
     });
   });
   const double h = 1e-6;
@@ -540,8 +541,10 @@ MlpReference reference_backward(detail::ReluMlp<double>& net, const Mat<double>&
     r.dW[k] = d.topRows(g).transpose() * h[k].topRows(g);
     r.db[k] = d.topRows(g).colwise().sum();
     Mat<double> dh = d * net.layer(k).weight();
-    if (k > 0) d = (h[k].array() > 0.0).select(dh, 0.0);
-    else r.dx = dh.bottomRows(x.rows() - dx_row0).rightCols(x.cols() - dx_col0);
+    if (k > 0)
+      d = (h[k].array() > 0.0).select(dh, 0.0);
+    else
+      r.dx = dh.bottomRows(x.rows() - dx_row0).rightCols(x.cols() - dx_col0);
   }
   return r;
 }
@@ -601,9 +604,11 @@ TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane giv
         for (auto* net : {&ref, &a, &b, &c}) net->zero_grad();
         ref.forward(x);
         ref.backward(dy, g, dx_row0, dx_col0);
-        help.run(two_lanes, [&](auto& side) { a.forward(x, &side); }, [](auto&) {});
-        help.run(two_lanes, [&](auto& side) { a.backward(dy, g, dx_row0, dx_col0, &side); },
-                 [](auto&) {});
+        help.run(
+            two_lanes, [&](auto& side) { a.forward(x, &side); }, [](auto&) {});
+        help.run(
+            two_lanes, [&](auto& side) { a.backward(dy, g, dx_row0, dx_col0, &side); },
+            [](auto&) {});
         help.run(
             two_lanes, [&](auto& side) { b.forward(x, &side); },
             [&](auto& side) { c.forward(x, &side); });
@@ -621,9 +626,11 @@ TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane giv
         };
         for (auto* net : {&a, &b, &c}) same_as_ref(*net);
         c.zero_grad();
-        help.run(one_lane, [&](auto& side) { c.forward(x, &side); }, [](auto&) {});
-        help.run(one_lane, [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); },
-                 [](auto&) {});
+        help.run(
+            one_lane, [&](auto& side) { c.forward(x, &side); }, [](auto&) {});
+        help.run(
+            one_lane, [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); },
+            [](auto&) {});
         same_as_ref(c);
         for (std::size_t k = 0; k <= hidden->size(); ++k)
           CHECK(ref.layer(k).weight_grad().cwiseAbs().maxCoeff() > 0.0f);

@@ -11,3 +11,7 @@ if(Python3_Interpreter_FOUND)
 else()
   message(STATUS "synthrl: docs.layers skipped (no python3 to run tools/check-layers)")
 endif()
+
+# Every C++ file is formatted as .clang-format says (tools/check-format, clang-format-14).
+add_test(NAME docs.format COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check-format ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.format PROPERTIES LABELS "unit;docs")

@@ -45,7 +45,8 @@ class Golden {
 };
 
 /// Max relative difference max|a-b| / max(1e-3 * max|b|, |b|) elementwise-style summary.
-inline double rel_err(const Eigen::Ref<const Mat<double>>& a, const Eigen::Ref<const Mat<double>>& b) {
+inline double rel_err(const Eigen::Ref<const Mat<double>>& a,
+                      const Eigen::Ref<const Mat<double>>& b) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) return 1e300;
   const double scale = std::max(b.cwiseAbs().maxCoeff(), 1e-300);
   double worst = 0;

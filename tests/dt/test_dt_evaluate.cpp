@@ -81,8 +81,7 @@ TEST_CASE("evaluate_dt: feeds the model the hand-computed history at every step"
   std << 2.0, 4.0;
   scale << 2.0;  // the env receives 2 x the model's action
   const double target = 100.0, rtg_scale = 10.0;
-  const DtEvalResult res =
-      evaluate_dt(model, env, mean, std, kK, target, rtg_scale, 2, 7, scale);
+  const DtEvalResult res = evaluate_dt(model, env, mean, std, kK, target, rtg_scale, 2, 7, scale);
   CHECK(model.eval_mode);
   REQUIRE(model.seen.size() == static_cast<std::size_t>(2 * kEnd));
   // By hand: the env gets a_t = 2 * 0.1 (t + 1), so r_t = 1 + t + 2 (t + 1) = 3t + 3.
@@ -122,7 +121,8 @@ TEST_CASE("evaluate_dt: feeds the model the hand-computed history at every step"
       CHECK(b.timesteps[uk] == s);
       CHECK(b.rtg(k, 0) == Approx(rtg / rtg_scale).epsilon(1e-12));
       CHECK(b.states(k, 0) == Approx((static_cast<double>(s) - 1.0) / 2.0).margin(1e-15));
-      CHECK(b.states(k, 1) == Approx((10.0 - 2.0 * static_cast<double>(s) - 2.0) / 4.0).margin(1e-15));
+      CHECK(b.states(k, 1) ==
+            Approx((10.0 - 2.0 * static_cast<double>(s) - 2.0) / 4.0).margin(1e-15));
       // Earlier steps hold the model's own (unscaled) outputs; the current step a zero.
       CHECK(b.actions(k, 0) == Approx(s < t ? model_action(s) : 0.0).margin(1e-15));
     }

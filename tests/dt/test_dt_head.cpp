@@ -129,7 +129,8 @@ std::vector<double> losses(int updates) {
 }  // namespace
 
 TEST_CASE("A user head with LinearActionHead's math trains bit for bit like it", "[dt][head]") {
-  const std::vector<double> user = losses<UserLinearHead>(25), builtin = losses<LinearActionHead>(25);
+  const std::vector<double> user = losses<UserLinearHead>(25),
+                            builtin = losses<LinearActionHead>(25);
   REQUIRE(user.size() == builtin.size());
   for (std::size_t k = 0; k < user.size(); ++k) {
     CAPTURE(k);

@@ -24,7 +24,8 @@
 
 using namespace synthrl;
 
-TEST_CASE("DT: a higher target return gives a higher achieved return", "[dt][learning][.learning]") {
+TEST_CASE("DT: a higher target return gives a higher achieved return",
+          "[dt][learning][.learning]") {
   // 60 episodes of H = 20 steps; episode e plays c_e + N(0, 0.1^2) (clipped) with c_e cycling
   // through -1, -0.55, -0.1, 0.35, 0.8: returns about -20, -11, -2, 7 and 16.
   // Measured (1-layer, C = 32, K = 5, 500 updates, 0.5 s), targets -18, -10, -2, 7, 16:
@@ -105,7 +106,8 @@ TEST_CASE("DT: a higher target return gives a higher achieved return", "[dt][lea
   }
 }
 
-TEST_CASE("NextTokenTrainer: a streamed Mapping task trains on its targets and learns the map", "[dt][learning]") {
+TEST_CASE("NextTokenTrainer: a streamed Mapping task trains on its targets and learns the map",
+          "[dt][learning]") {
   MarkovChainConfig mc;
   mc.states = 10;
   mc.length = 16;

@@ -65,7 +65,8 @@ DtBatch<double> batch_of(const Golden& g, int step, Index K) {
   b.actions = Eigen::Map<const Mat<double>>(a.data(), B * K, A);
   b.rtg = Eigen::Map<const Mat<double>>(g[p + "rtg"].data(), B * K, 1);
   for (Index i = 0; i < B * K; ++i) {
-    b.timesteps[static_cast<std::size_t>(i)] = static_cast<std::int32_t>(g[p + "timesteps"].data()[i]);
+    b.timesteps[static_cast<std::size_t>(i)] =
+        static_cast<std::int32_t>(g[p + "timesteps"].data()[i]);
     b.mask(i) = g[p + "mask"].data()[i];
   }
   return b;
@@ -73,7 +74,8 @@ DtBatch<double> batch_of(const Golden& g, int step, Index K) {
 
 }  // namespace
 
-TEST_CASE("GptLm: logits, gradients and two transformers.AdamW updates match PyTorch", "[dt][oracle]") {
+TEST_CASE("GptLm: logits, gradients and two transformers.AdamW updates match PyTorch",
+          "[dt][oracle]") {
   Golden g("gpt_step.txt");
   const Mat<double>& cfg = g["config"];
   GptLmConfig lc;
@@ -103,8 +105,10 @@ TEST_CASE("GptLm: logits, gradients and two transformers.AdamW updates match PyT
   CHECK(worst_vs(lm, g, "final.", false) < 1e-9);
 }
 
-TEST_CASE("Decision Transformer: pre-trained transfer, tied head and two clipped AdamW updates match PyTorch",
-          "[dt][oracle]") {
+TEST_CASE(
+    "Decision Transformer: pre-trained transfer, tied head and two clipped AdamW updates match "
+    "PyTorch",
+    "[dt][oracle]") {
   Golden gg("gpt_step.txt");
   Golden g("dt_pretrained.txt");
   const Mat<double>& gcfg = gg["config"];
@@ -163,7 +167,8 @@ TEST_CASE("Decision Transformer: pre-trained transfer, tied head and two clipped
   CHECK(worst_vs(dt, g, "final.", false) < 1e-9);
 }
 
-TEST_CASE("Decision Transformer: baseline (own timestep table, Linear head) matches PyTorch", "[dt][oracle]") {
+TEST_CASE("Decision Transformer: baseline (own timestep table, Linear head) matches PyTorch",
+          "[dt][oracle]") {
   Golden g("dt_baseline.txt");
   const Mat<double>& cfg = g["config"];
   const Index S = static_cast<Index>(cfg(0, 5)), A = static_cast<Index>(cfg(0, 6)),
@@ -214,7 +219,8 @@ double gradcheck_params(Module& m, LossFn&& loss_and_grad, Index max_coords, std
     const Index n = ps[k].size();
     const Index count = std::min(n, max_coords);
     for (Index c = 0; c < count; ++c) {
-      const Index i = count == n ? c : static_cast<Index>(pick.below(static_cast<std::uint64_t>(n)));
+      const Index i =
+          count == n ? c : static_cast<Index>(pick.below(static_cast<std::uint64_t>(n)));
       double& x = ps[k].value[i];
       const double keep = x;
       x = keep + h;
@@ -236,7 +242,8 @@ double gradcheck_params(Module& m, LossFn&& loss_and_grad, Index max_coords, std
 
 }  // namespace
 
-TEST_CASE("GptLm: full next-token loss passes a finite-difference gradient check", "[dt][gradcheck]") {
+TEST_CASE("GptLm: full next-token loss passes a finite-difference gradient check",
+          "[dt][gradcheck]") {
   GptLmConfig lc;
   lc.vocab = 7;
   lc.positions = 6;
@@ -270,7 +277,8 @@ TEST_CASE("GptLm: loss with explicit targets passes a gradient check", "[dt][gra
     tok.data()[i] = static_cast<std::int32_t>(rng.below(5));
     tgt.data()[i] = static_cast<std::int32_t>((tok.data()[i] * 3 + 1) % 5);
   }
-  CHECK(gradcheck_params(lm, [&](bool bwd) { return lm.loss(tok, &tgt, bwd); }, 64, 6) < 1e-5);
+  CHECK(gradcheck_params(
+            lm, [&](bool bwd) { return lm.loss(tok, &tgt, bwd); }, 64, 6) < 1e-5);
 }
 
 namespace {
@@ -312,11 +320,13 @@ double dt_gradcheck(std::uint64_t seed) {
 }
 }  // namespace
 
-TEST_CASE("Decision Transformer: tied-head masked MSE passes a full gradient check", "[dt][gradcheck]") {
+TEST_CASE("Decision Transformer: tied-head masked MSE passes a full gradient check",
+          "[dt][gradcheck]") {
   CHECK(dt_gradcheck<PretrainedDt<double>>(21) < 1e-5);
 }
 
-TEST_CASE("Decision Transformer: baseline and kzl token order pass a gradient check", "[dt][gradcheck]") {
+TEST_CASE("Decision Transformer: baseline and kzl token order pass a gradient check",
+          "[dt][gradcheck]") {
   CHECK(dt_gradcheck<BaselineDt<double>>(22) < 1e-5);
   CHECK(dt_gradcheck<DecisionTransformer<double, TimestepThenLn, TiedActionHead>>(23) < 1e-5);
 }

@@ -89,7 +89,9 @@ TEST_CASE("DtTrajectories: mismatched sizes and non-finite values are rejected",
   CHECK_THROWS_AS(ok.data(0.0), InvalidArgument);
 }
 
-TEST_CASE("LengthWeightedWindows: left padding with -mean/std states, -10 actions, zero RTG and mask", "[dt]") {
+TEST_CASE(
+    "LengthWeightedWindows: left padding with -mean/std states, -10 actions, zero RTG and mask",
+    "[dt]") {
   const Toy toy;
   const auto d = toy.data();
   DtBatch<double> b;
@@ -125,17 +127,20 @@ TEST_CASE("LengthWeightedWindows: trajectories are drawn in proportion to their 
   for (Index i = 0; i < draws; ++i) {
     // K = 1: each window is one real step; identify its trajectory by its (unique) state.
     for (Index g = 0; g < d.size(); ++g)
-      if (b.states.row(i) == d.states().row(g)) count[static_cast<std::size_t>(d.trajectory_of(g))] += 1;
+      if (b.states.row(i) == d.states().row(g))
+        count[static_cast<std::size_t>(d.trajectory_of(g))] += 1;
   }
   double chi2 = 0;
   for (Index e = 0; e < 3; ++e) {
     const double expect = static_cast<double>(draws) * static_cast<double>(d.length(e)) / 10.0;
-    chi2 += (count[static_cast<std::size_t>(e)] - expect) * (count[static_cast<std::size_t>(e)] - expect) / expect;
+    chi2 += (count[static_cast<std::size_t>(e)] - expect) *
+            (count[static_cast<std::size_t>(e)] - expect) / expect;
   }
   CHECK(chi2 < 13.8);  // chi-square, 2 degrees of freedom, p = 0.001
 }
 
-TEST_CASE("DtTrainer: the same seed gives bit-identical parameters, another seed does not", "[dt]") {
+TEST_CASE("DtTrainer: the same seed gives bit-identical parameters, another seed does not",
+          "[dt]") {
   const Toy toy;
   const auto d = toy.data();
   auto run = [&](std::uint64_t seed) {
@@ -232,8 +237,12 @@ TEST_CASE("transfer_lm_to_dt: copies blocks, ln_f and wpe; refuses another shape
   transfer_lm_to_dt(lm, dt);
   CHECK(dt.tokens().timestep().weight() == lm.wpe().weight());
   std::vector<Mat<double>> a, b;
-  lm.stack().visit_params([&](std::string_view, auto& v, auto&) { a.emplace_back(Eigen::Map<Mat<double>>(v.data(), v.rows(), v.cols())); });
-  dt.transformer().visit_params([&](std::string_view, auto& v, auto&) { b.emplace_back(Eigen::Map<Mat<double>>(v.data(), v.rows(), v.cols())); });
+  lm.stack().visit_params([&](std::string_view, auto& v, auto&) {
+    a.emplace_back(Eigen::Map<Mat<double>>(v.data(), v.rows(), v.cols()));
+  });
+  dt.transformer().visit_params([&](std::string_view, auto& v, auto&) {
+    b.emplace_back(Eigen::Map<Mat<double>>(v.data(), v.rows(), v.cols()));
+  });
   REQUIRE(a.size() == b.size());
   for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i] == b[i]);
   CHECK(dt_config_from_lm(lc, 3, 2).gpt.resid_pdrop == 0.2);
@@ -272,8 +281,9 @@ TEST_CASE("DecisionTransformer: timesteps outside the table are out of range", "
   CHECK_THROWS_AS(m.forward(wrong), InvalidArgument);
 }
 
-TEST_CASE("Dropout lanes: two lanes draw exactly the single-lane mask and end at the same Rng state",
-          "[dt][threads]") {
+TEST_CASE(
+    "Dropout lanes: two lanes draw exactly the single-lane mask and end at the same Rng state",
+    "[dt][threads]") {
   Mat<double> x = Mat<double>::Ones(5 * 4, 3);  // 5 sequences x 4 rows, sequence-major
   Rng one(7, 1);
   Dropout<double> d(0.3);
@@ -296,7 +306,8 @@ TEST_CASE("Dropout lanes: two lanes draw exactly the single-lane mask and end at
   CHECK_THROWS_AS(bad.train(r, SequenceLane{-1, 1, 0}), InvalidArgument);
 }
 
-TEST_CASE("DtTrainer: 2 threads (a replica on half the batch) match 1 thread to rounding", "[dt][threads]") {
+TEST_CASE("DtTrainer: 2 threads (a replica on half the batch) match 1 thread to rounding",
+          "[dt][threads]") {
   const Toy toy;
   const auto d = toy.data();
   auto run = [&](int threads) {

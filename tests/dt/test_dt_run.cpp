@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("synthrl_dt_run_" + name + "_" + std::to_string(::getpid()));
+  const fs::path p =
+      fs::temp_directory_path() / ("synthrl_dt_run_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -35,7 +36,8 @@ std::string write_pendulum(const fs::path& dir) {
   a.rewards.resize(E * H);
   Index i = 0;
   for (Index e = 0; e < E; ++e) {
-    AnyPolicy pi = make_scripted_policy("pendulum", 0.3 * static_cast<double>(e), static_cast<std::uint64_t>(e));
+    AnyPolicy pi = make_scripted_policy("pendulum", 0.3 * static_cast<double>(e),
+                                        static_cast<std::uint64_t>(e));
     Vec<double> obs = env.reset(static_cast<std::uint64_t>(100 + e));
     for (;;) {
       const Vec<double> act = pi(obs);
@@ -98,7 +100,8 @@ std::string progress_without_seconds(const fs::path& dir) {
 
 }  // namespace
 
-TEST_CASE("run_pretrain + run_train_dt: run directories, transfer and bit-identical resume", "[dt][run]") {
+TEST_CASE("run_pretrain + run_train_dt: run directories, transfer and bit-identical resume",
+          "[dt][run]") {
   const fs::path dir = fresh_dir("full");
   const std::string data = write_pendulum(dir);
 
@@ -116,7 +119,8 @@ TEST_CASE("run_pretrain + run_train_dt: run directories, transfer and bit-identi
     CHECK(fs::exists(dir / "pre_a" / f));
   CHECK(progress_without_seconds(dir / "pre_a") == progress_without_seconds(dir / "pre_b"));
   {
-    CheckpointReader ra((dir / "pre_a" / "checkpoint.h5").string()), rb2((dir / "pre_b" / "checkpoint.h5").string());
+    CheckpointReader ra((dir / "pre_a" / "checkpoint.h5").string()),
+        rb2((dir / "pre_b" / "checkpoint.h5").string());
     const GptLmConfig lc = read_lm_config(ra);
     CHECK(lc.vocab == 20);
     CHECK(lc.positions == 256);
@@ -185,7 +189,8 @@ TEST_CASE("run_pretrain + run_train_dt: run directories, transfer and bit-identi
   fs::remove_all(dir);
 }
 
-TEST_CASE("load_tokens: CSV, HDF5 and text files; bad ids and vocabularies are refused", "[dt][run]") {
+TEST_CASE("load_tokens: CSV, HDF5 and text files; bad ids and vocabularies are refused",
+          "[dt][run]") {
   const fs::path dir = fresh_dir("tokens");
   {
     std::ofstream out(dir / "t.csv");
@@ -248,7 +253,8 @@ TEST_CASE("load_tokens: CSV, HDF5 and text files; bad ids and vocabularies are r
   fs::remove_all(dir);
 }
 
-TEST_CASE("run_pretrain: text files as GPT-2 BPE ids with vocab.json + merges.txt", "[dt][run][text]") {
+TEST_CASE("run_pretrain: text files as GPT-2 BPE ids with vocab.json + merges.txt",
+          "[dt][run][text]") {
   const fs::path dir = fresh_dir("bpe");
   const std::string text_dir = std::string(SYNTHRL_TEST_DATA_DIR) + "/text/";
   const auto read = [](const fs::path& p) {
@@ -301,7 +307,9 @@ TEST_CASE("run_pretrain: text files as GPT-2 BPE ids with vocab.json + merges.tx
   const std::string bcfg = read(dir / "bytes" / "config.json");
   CHECK_THAT(bcfg, Catch::Contains("\"tokenizer\": \"bytes\""));
   CHECK_THAT(bcfg, Catch::Contains("\"vocab\": 256"));
-  CHECK_THAT(bcfg, Catch::Contains("\"rows\": " + std::to_string(static_cast<Index>(read(c.data).size()) / 16 - 2)));
+  CHECK_THAT(bcfg,
+             Catch::Contains("\"rows\": " +
+                             std::to_string(static_cast<Index>(read(c.data).size()) / 16 - 2)));
 
   // Both files or neither, and only for text; malformed files name themselves.
   PretrainRunConfig e = c;

@@ -62,9 +62,12 @@ std::vector<Block> read_golden() {
     }
     std::vector<double> values;
     for (std::string v; ls >> v;) values.push_back(std::stod(v));
-    if (key == "x") open->x.push_back(values);
-    else if (key == "y") open->y.push_back(values);
-    else open->entries.emplace_back(key, values);
+    if (key == "x")
+      open->x.push_back(values);
+    else if (key == "y")
+      open->y.push_back(values);
+    else
+      open->entries.emplace_back(key, values);
   }
   REQUIRE(open == nullptr);
   return blocks;
@@ -317,8 +320,7 @@ TEST_CASE("stats: resamples follow the documented draw order, bit-reproducibly",
   CHECK(bootstrap_replicates(s, aggregate_iqm, o) == bootstrap_replicates(s, aggregate_iqm, o));
   auto other = o;
   other.seed = 43;
-  CHECK(bootstrap_replicates(s, aggregate_iqm, o) !=
-        bootstrap_replicates(s, aggregate_iqm, other));
+  CHECK(bootstrap_replicates(s, aggregate_iqm, o) != bootstrap_replicates(s, aggregate_iqm, other));
 }
 
 TEST_CASE("stats: P(X > Y) is the tie-aware Mann-Whitney probability", "[eval][stats]") {

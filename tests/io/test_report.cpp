@@ -15,9 +15,9 @@ using namespace synthrl;
 
 TEST_CASE("ResultTable: mean ± std over seeds, Average row, best marked", "[eval]") {
   std::vector<RunRecord> runs = {
-      {"hopper-medium", "CQL", 0, 60}, {"hopper-medium", "CQL", 1, 70},
+      {"hopper-medium", "CQL", 0, 60},     {"hopper-medium", "CQL", 1, 70},
       {"hopper-medium", "CQL+MDP", 0, 80}, {"hopper-medium", "CQL+MDP", 1, 90},
-      {"walker2d-medium", "CQL", 0, 50}, {"walker2d-medium", "CQL+MDP", 0, 40},
+      {"walker2d-medium", "CQL", 0, 50},   {"walker2d-medium", "CQL+MDP", 0, 40},
   };
   ResultTable t(runs, {"CQL", "CQL+MDP"});
   REQUIRE(t.variants() == std::vector<std::string>{"CQL", "CQL+MDP"});
@@ -68,10 +68,10 @@ TEST_CASE("escape: LaTeX, markdown and CSV labels", "[eval]") {
 TEST_CASE("StatsTable: every cell is its runs' sorted scores through the library", "[eval]") {
   // Two datasets; B on "b" has 3 runs, A on "a" has 4 listed out of order.
   const std::vector<RunRecord> runs = {
-      {"a", "A", 0, 40}, {"a", "A", 1, 10}, {"a", "A", 2, 30}, {"a", "A", 3, 20},
-      {"a", "A+x", 0, 35}, {"a", "A+x", 1, 45}, {"a", "A+x", 2, 25},
-      {"b", "A", 0, 70}, {"b", "A", 1, 90}, {"b", "A+x", 0, 80}, {"b", "A+x", 1, 95},
-      {"b", "A+x", 2, 60}, {"c", "A", 0, 5}};
+      {"a", "A", 0, 40},   {"a", "A", 1, 10},   {"a", "A", 2, 30},   {"a", "A", 3, 20},
+      {"a", "A+x", 0, 35}, {"a", "A+x", 1, 45}, {"a", "A+x", 2, 25}, {"b", "A", 0, 70},
+      {"b", "A", 1, 90},   {"b", "A+x", 0, 80}, {"b", "A+x", 1, 95}, {"b", "A+x", 2, 60},
+      {"c", "A", 0, 5}};
   BootstrapOptions o;
   o.resamples = 300;
   o.seed = 9;

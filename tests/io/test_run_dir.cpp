@@ -28,13 +28,19 @@ std::string slurp(const fs::path& p) {
 // RunDir only checks that a checkpoint exists before the first row; its content is the trainer's.
 void touch_checkpoint(const RunDir& run) { std::ofstream(run.checkpoint_path()) << "checkpoint"; }
 ProgressRow row(std::int64_t u, double score) {
-  return {u, 0.5 * static_cast<double>(u), {{"loss", 1.0 / static_cast<double>(u)}, {"normalized_score", score}}};
+  return {u,
+          0.5 * static_cast<double>(u),
+          {{"loss", 1.0 / static_cast<double>(u)}, {"normalized_score", score}}};
 }
 }  // namespace
 
 TEST_CASE("JsonObject: numbers round-trip, strings are escaped, NaN is null", "[io]") {
   JsonObject j;
-  j.set("a", 0.1).set("b", std::int64_t{-3}).set("s", "q\"x\n").set("n", std::nan("")).set("t", true);
+  j.set("a", 0.1)
+      .set("b", std::int64_t{-3})
+      .set("s", "q\"x\n")
+      .set("n", std::nan(""))
+      .set("t", true);
   CHECK(j.dump() == R"({"a":0.10000000000000001,"b":-3,"s":"q\"x\n","n":null,"t":true})");
   j.set("a", 2.0);
   CHECK(j.dump().rfind(R"({"a":2,)", 0) == 0);
@@ -147,7 +153,8 @@ TEST_CASE("RunDir: a damaged progress.csv is a DataError naming the row", "[io]"
   fs::remove_all(d);
 }
 
-TEST_CASE("AtomicFile: commit publishes, no commit leaves the target alone, modes follow the umask", "[io]") {
+TEST_CASE("AtomicFile: commit publishes, no commit leaves the target alone, modes follow the umask",
+          "[io]") {
   const fs::path dir = fresh_dir("atomic_file");
   fs::create_directories(dir);
   const std::string target = (dir / "out.txt").string();
@@ -173,6 +180,7 @@ TEST_CASE("AtomicFile: commit publishes, no commit leaves the target alone, mode
   }
   ::umask(mask);
   CHECK((fs::status(target).permissions() & fs::perms::all) ==
-        (fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read));
+        (fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
+         fs::perms::others_read));
   CHECK_THROWS_AS(AtomicFile((dir / "missing" / "x").string()), IoError);
 }

@@ -21,7 +21,8 @@ inline std::map<std::string, Mat<double>> load_golden(const std::string& file) {
   while (in >> name >> r >> c) {
     Mat<double> m(r, c);
     for (Index i = 0; i < m.size(); ++i)
-      if (!(in >> m.data()[i])) throw std::runtime_error("truncated tensor " + name + " in " + path);
+      if (!(in >> m.data()[i]))
+        throw std::runtime_error("truncated tensor " + name + " in " + path);
     out.emplace(name, std::move(m));
   }
   return out;

@@ -66,7 +66,8 @@ GradReport gradcheck(Module& module, Mat<double> x, Fwd&& fwd, Bwd&& bwd, std::u
   const Mat<double> dx = bwd(R);
   auto params = collect_params<double>(module);
   std::vector<Mat<double>> grads;
-  for (const auto& p : params) grads.push_back(Eigen::Map<const Mat<double>>(p.grad, p.rows, p.cols));
+  for (const auto& p : params)
+    grads.push_back(Eigen::Map<const Mat<double>>(p.grad, p.rows, p.cols));
 
   if (check_dx) {
     double worst = 0;

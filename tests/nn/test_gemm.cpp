@@ -39,10 +39,10 @@ TEST_CASE("gemm matches a double reference for every layout, edge and block coun
   synthrl::Rng rng(7);
   synthrl::detail::GemmWorkspace<float> ws;
   // (M, N, K): below/at/above the 12-row and 32-column tiles, K and N and M blocks (256, 512, 480).
-  const Index shapes[][3] = {{1, 40, 30},  {13, 1, 30},  {5, 7, 9},     {12, 32, 17},
-                             {13, 33, 23}, {25, 70, 64}, {256, 256, 256}, {100, 513, 300},
-                             {481, 40, 600}, {37, 1030, 20}, {2816, 23, 6},
-                             {256, 23, 2560}, {256, 6, 256}, {300, 17, 700}};  // narrow C
+  const Index shapes[][3] = {{1, 40, 30},    {13, 1, 30},    {5, 7, 9},       {12, 32, 17},
+                             {13, 33, 23},   {25, 70, 64},   {256, 256, 256}, {100, 513, 300},
+                             {481, 40, 600}, {37, 1030, 20}, {2816, 23, 6},   {256, 23, 2560},
+                             {256, 6, 256},  {300, 17, 700}};  // narrow C
   for (const auto& s : shapes) {
     const Index M = s[0], N = s[1], K = s[2];
     for (int layout = 0; layout < 4; ++layout) {

@@ -129,9 +129,8 @@ TEST_CASE("Gelu, LayerNorm, cross_entropy, TanhGaussian match PyTorch", "[nn][go
   CHECK(max_rel_diff(ln.forward(get(g, "ln.x")), get(g, "ln.y")) < kTol);
   CHECK(max_rel_diff(ln.backward(get(g, "ln.R")), get(g, "ln.dx")) < kTol);
   Mat<double> dgam = Mat<double>(ln.weight()), dbet = Mat<double>(ln.bias());
-  ln.visit_params([&](std::string_view n, auto&, auto& grad) {
-    (n == "weight" ? dgam : dbet) = grad;
-  });
+  ln.visit_params(
+      [&](std::string_view n, auto&, auto& grad) { (n == "weight" ? dgam : dbet) = grad; });
   CHECK(max_rel_diff(dgam, get(g, "ln.dweight")) < kTol);
   CHECK(max_rel_diff(dbet, get(g, "ln.dbias")) < kTol);
 

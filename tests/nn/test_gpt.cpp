@@ -129,7 +129,10 @@ TEST_CASE("CausalSelfAttention: outputs and gradients are causal", "[nn][attenti
         CHECK(y2.middleRows(b * T, t + 1) == y.middleRows(b * T, t + 1));  // bit-identical
       CHECK(y2.row(t + 1) != y.row(t + 1));
       // Loss on positions <= t only: the gradient w.r.t. later tokens is exactly zero.
-      if (m) att.forward(x, B, T, *m); else att.forward(x, B, T);
+      if (m)
+        att.forward(x, B, T, *m);
+      else
+        att.forward(x, B, T);
       Mat<double> dy = Mat<double>::Zero(B * T, C);
       for (Index b = 0; b < B; ++b) dy.middleRows(b * T, t + 1) = randn(t + 1, C, 20 + t);
       const Mat<double> dx = att.backward(dy);
@@ -238,7 +241,8 @@ TEST_CASE("GptStack: GPT-2 init statistics and determinism", "[nn][gpt][init]") 
                                         2 * 128);
 }
 
-TEST_CASE("GptStack: dropout is deterministic per seed and off in eval mode", "[nn][gpt][dropout]") {
+TEST_CASE("GptStack: dropout is deterministic per seed and off in eval mode",
+          "[nn][gpt][dropout]") {
   GptConfig cfg = tiny(8, 2, 2);
   cfg.attn_pdrop = cfg.resid_pdrop = 0.1;
   Rng init(1);

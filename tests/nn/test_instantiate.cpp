@@ -5,22 +5,22 @@
 #include "synthrl/nn/nn.hpp"
 
 namespace synthrl {
-#define SYNTHRL_NN_INSTANTIATE(T)                                                              \
-  template class Linear<T>;                                                                    \
-  template class detail::OutputCachedActivation<T, detail::ReluFn>; /* ReLU<T> */              \
-  template class detail::OutputCachedActivation<T, detail::TanhFn>; /* Tanh<T> */              \
-  template class Gelu<T>;                                                                      \
-  template class LayerNorm<T>;                                                                 \
-  template class Embedding<T>;                                                                 \
-  template class Dropout<T>;                                                                   \
-  template class CausalSelfAttention<T>;                                                       \
-  template class GptBlock<T>;                                                                  \
-  template class GptStack<T>;                                                                  \
-  template class Mlp<T>;                                                                       \
-  template class TanhGaussian<T>;                                                              \
-  template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>, Mat<T>&);         \
-  template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>,                   \
-                         Eigen::Ref<const Vec<T>>, Mat<T>&);                                   \
+#define SYNTHRL_NN_INSTANTIATE(T)                                                               \
+  template class Linear<T>;                                                                     \
+  template class detail::OutputCachedActivation<T, detail::ReluFn>; /* ReLU<T> */               \
+  template class detail::OutputCachedActivation<T, detail::TanhFn>; /* Tanh<T> */               \
+  template class Gelu<T>;                                                                       \
+  template class LayerNorm<T>;                                                                  \
+  template class Embedding<T>;                                                                  \
+  template class Dropout<T>;                                                                    \
+  template class CausalSelfAttention<T>;                                                        \
+  template class GptBlock<T>;                                                                   \
+  template class GptStack<T>;                                                                   \
+  template class Mlp<T>;                                                                        \
+  template class TanhGaussian<T>;                                                               \
+  template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>, Mat<T>&);          \
+  template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>,                    \
+                         Eigen::Ref<const Vec<T>>, Mat<T>&);                                    \
   template T cross_entropy<T>(Eigen::Ref<const Mat<T>>, std::span<const std::int32_t>, Mat<T>&, \
                               std::int32_t);
 SYNTHRL_NN_INSTANTIATE(float)

@@ -105,9 +105,12 @@ TEST_CASE("Linear: bad shapes and call order throw", "[nn][linear]") {
 }
 
 template <class L>
-concept BorrowsTemporaries = requires(L& l) { l.forward_borrowed(Mat<float>(1, 70)); };
+concept BorrowsTemporaries = requires(L& l) {
+  l.forward_borrowed(Mat<float>(1, 70));
+};
 
-TEST_CASE("Linear: fused ReLUs and borrowed inputs give the bits of separate layers", "[nn][linear]") {
+TEST_CASE("Linear: fused ReLUs and borrowed inputs give the bits of separate layers",
+          "[nn][linear]") {
   // Shapes past the small-product cutoff, so the packed kernels (and their epilogues) run.
   Rng rng(11);
   Linear<float> a1(70, 50, rng), a2(50, 30, rng);
@@ -204,8 +207,8 @@ TEST_CASE("Mlp: backward matches finite differences; Sequential names", "[nn][ml
   CHECK(double_backward_error(mlp, randn(6, 4, 5), fwd_of(mlp), bwd_of(mlp), 6) < 1e-12);
   std::vector<std::string> names;
   mlp.visit_params([&](std::string_view n, auto&, auto&) { names.emplace_back(n); });
-  CHECK(names == std::vector<std::string>{"0.weight", "0.bias", "2.weight", "2.bias", "4.weight",
-                                          "4.bias"});
+  CHECK(names ==
+        std::vector<std::string>{"0.weight", "0.bias", "2.weight", "2.bias", "4.weight", "4.bias"});
   CHECK(count_params<double>(mlp) == 4 * 6 + 6 + 6 * 5 + 5 + 5 * 3 + 3);
   CHECK_THROWS_AS(Mlp<double>({4}, rng), std::invalid_argument);
   CHECK_THROWS_AS(mlp.forward(Mat<double>::Zero(2, 5)), std::invalid_argument);
@@ -242,8 +245,9 @@ TEST_CASE("mse_loss: value and gradient, with and without a row mask", "[nn][los
         }) < kTol);
   Vec<double> m(5);
   m << 1, 0, 1, 1, 0;
-  const double want = ((p - t).row(0).squaredNorm() + (p - t).row(2).squaredNorm() +
-                       (p - t).row(3).squaredNorm()) / 9.0;
+  const double want =
+      ((p - t).row(0).squaredNorm() + (p - t).row(2).squaredNorm() + (p - t).row(3).squaredNorm()) /
+      9.0;
   CHECK(mse_loss<double>(p, t, m, dp) == Approx(want).epsilon(1e-14));
   CHECK(dp.row(1).isZero(0.0));
   CHECK(dp.row(4).isZero(0.0));
@@ -251,8 +255,7 @@ TEST_CASE("mse_loss: value and gradient, with and without a row mask", "[nn][los
           return mse_loss<double>(z, t, m, g);
         }) < kTol);
   CHECK_THROWS_AS(mse_loss<double>(p, t, Vec<double>::Zero(5), dp), std::invalid_argument);
-  CHECK_THROWS_AS(mse_loss<double>(p, t, Vec<double>::Constant(5, 0.5), dp),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(mse_loss<double>(p, t, Vec<double>::Constant(5, 0.5), dp), std::invalid_argument);
   CHECK_THROWS_AS(mse_loss<double>(p, Mat<double>::Zero(5, 2), dp), std::invalid_argument);
 }
 

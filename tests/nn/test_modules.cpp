@@ -18,12 +18,14 @@ using synthrl::test::gradcheck;
 using synthrl::test::randn;
 using synthrl::test::rel_err;
 
-TEST_CASE("Embedding: rows are looked up and backward accumulates repeated ids", "[nn][embedding]") {
+TEST_CASE("Embedding: rows are looked up and backward accumulates repeated ids",
+          "[nn][embedding]") {
   Rng rng(1);
   Embedding<double> emb(5, 3, rng);
   const std::vector<std::int32_t> ids{4, 1, 4, 0};
   const Mat<double> y = emb.forward(ids);
-  for (Index i = 0; i < 4; ++i) CHECK(y.row(i) == emb.weight().row(ids[static_cast<std::size_t>(i)]));
+  for (Index i = 0; i < 4; ++i)
+    CHECK(y.row(i) == emb.weight().row(ids[static_cast<std::size_t>(i)]));
   const Mat<double> dy = randn(4, 3, 2);
   emb.zero_grad();
   emb.backward(dy);
@@ -52,12 +54,14 @@ TEST_CASE("Embedding: rows are looked up and backward accumulates repeated ids",
   CHECK(std::abs(large.weight().array().square().mean() - 1.0) < 0.03);
 }
 
-TEST_CASE("Embedding: bad ids throw out_of_range; backward before forward throws", "[nn][embedding]") {
+TEST_CASE("Embedding: bad ids throw out_of_range; backward before forward throws",
+          "[nn][embedding]") {
   Embedding<double> emb(5, 3);
   CHECK_THROWS_AS(emb.backward(Mat<double>::Zero(1, 3)), std::logic_error);
   const std::vector<std::int32_t> neg{0, -1}, big{5};
   CHECK_THROWS_AS(emb.forward(neg), std::out_of_range);
-  CHECK_THROWS_WITH(emb.forward(big), "Embedding::forward: id at position 0 (got 5, expected [0, 5))");
+  CHECK_THROWS_WITH(emb.forward(big),
+                    "Embedding::forward: id at position 0 (got 5, expected [0, 5))");
   TokenMat t(2, 2);
   t << 0, 1, 2, 3;
   CHECK(emb.forward(t).rows() == 4);
@@ -98,7 +102,8 @@ TEST_CASE("Dropout: eval is identity, train keeps 1-p with inverted scaling", "[
   CHECK_THROWS_AS(Dropout<double>(-0.1), std::invalid_argument);
 }
 
-TEST_CASE("Dropout: the draw rule (32-bit halves, ceil(w/2) draws per row; causal rows)", "[nn][dropout]") {
+TEST_CASE("Dropout: the draw rule (32-bit halves, ceil(w/2) draws per row; causal rows)",
+          "[nn][dropout]") {
   const double p = 0.3;
   const auto threshold = static_cast<std::uint64_t>(std::ceil(p * 4294967296.0));
   // Expected mask from the Rng directly: row widths w(r), entry j from half j % 2 of draw j / 2.

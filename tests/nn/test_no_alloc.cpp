@@ -10,7 +10,6 @@
 
 using namespace synthrl;
 
-
 TEST_CASE("No allocation: the counters see allocations", "[nn][alloc]") {
   const Counted c = counted([] {
     Mat<float> m(64, 64);  // Eigen heap allocation while forbidden

@@ -332,8 +332,7 @@ struct ReversedLanes {
 };
 }  // namespace
 
-TEST_CASE("Adam/AdamW: step(lanes) splits the parameters and gives the bits of step()",
-          "[optim]") {
+TEST_CASE("Adam/AdamW: step(lanes) splits the parameters and gives the bits of step()", "[optim]") {
   auto check = [](std::vector<int> order) {
     TinyModule<float> a, b, c;
     prepare(a);

@@ -77,14 +77,15 @@ TEST_CASE("GPT next-token pre-training reaches the Markov chain's floor",
   StreamBatches<MarkovChain<ExactSampling>> test(held, 32, mc.length);
   const double ce = trainer.evaluate(test, 64);
   const double secs = seconds_since(t0);
-  std::printf("next-token: floor %.4f (entropy rate %.4f) unigram %.4f first %.4f held-out %.4f "
-              "(%.1f s)\n",
-              floor.loss, rate, floor.unigram_loss, first, ce, secs);
+  std::printf(
+      "next-token: floor %.4f (entropy rate %.4f) unigram %.4f first %.4f held-out %.4f "
+      "(%.1f s)\n",
+      floor.loss, rate, floor.unigram_loss, first, ce, secs);
   INFO("first loss " << first << ", held-out cross-entropy " << ce << " (" << secs << " s)");
-  CHECK(first > floor.unigram_loss);                 // starts above both references
-  CHECK(ce < floor.loss + 0.03);                     // within 0.03 nats of the floor,
-  CHECK(floor.unigram_loss - ce > 0.9 * gap);        // far below the context-free loss,
-  CHECK(ce > floor.loss - 0.02);                     // and not below the floor (SE ~0.003)
+  CHECK(first > floor.unigram_loss);           // starts above both references
+  CHECK(ce < floor.loss + 0.03);               // within 0.03 nats of the floor,
+  CHECK(floor.unigram_loss - ce > 0.9 * gap);  // far below the context-free loss,
+  CHECK(ce > floor.loss - 0.02);               // and not below the floor (SE ~0.003)
 }
 
 TEST_CASE("Forward-dynamics pre-training reaches the MDP's floor",
@@ -146,16 +147,17 @@ TEST_CASE("Forward-dynamics pre-training reaches the MDP's floor",
     mse[c] = static_cast<double>((critics[c]->forward_next_obs(x) - y).squaredNorm()) /
              static_cast<double>(y.size());
   const double secs = seconds_since(t0);
-  std::printf("forward dynamics: floor %.4f (data %.4f) constant %.4f first %.4f last-100 %.4f "
-              "data MSE %.4f %.4f (%.1f s)\n",
-              floor.floor, data_floor.floor, floor.constant_loss, first / 2, tail / 2, mse[0],
-              mse[1], secs);
+  std::printf(
+      "forward dynamics: floor %.4f (data %.4f) constant %.4f first %.4f last-100 %.4f "
+      "data MSE %.4f %.4f (%.1f s)\n",
+      floor.floor, data_floor.floor, floor.constant_loss, first / 2, tail / 2, mse[0], mse[1],
+      secs);
   INFO("first loss " << first / 2 << ", mean of the last 100 " << tail / 2 << ", data MSE "
                      << mse[0] << " " << mse[1] << " (" << secs << " s)");
   CHECK(first / 2 > floor.constant_loss);  // starts above both references
   for (double m : mse) {
-    CHECK(m < floor.floor + 0.05 * gap);   // near the floor, far below the constant predictor
-    CHECK(m >= data_floor.floor);          // no function of (s, a) beats the data's own floor
+    CHECK(m < floor.floor + 0.05 * gap);  // near the floor, far below the constant predictor
+    CHECK(m >= data_floor.floor);         // no function of (s, a) beats the data's own floor
   }
   CHECK(std::abs(tail / 2 - floor.floor) < 0.1 * gap);  // what the trainer reports agrees
 }

@@ -171,8 +171,8 @@ TEST_CASE("next_token_floor: closed forms", "[floors][next_token]") {
     // q = (p0 + (L-2) uniform) / (L-1)
     double H = 0;
     for (double p : p0) {
-      const double q = (p + static_cast<double>(L - 2) / static_cast<double>(V)) /
-                       static_cast<double>(L - 1);
+      const double q =
+          (p + static_cast<double>(L - 2) / static_cast<double>(V)) / static_cast<double>(L - 1);
       H -= q * std::log(q);
     }
     CHECK(f.unigram_loss == Approx(H).epsilon(1e-14));
@@ -284,7 +284,9 @@ TEST_CASE("next_token_floor, stationary_entropy: bad input is named", "[floors][
   check_throws<InvalidArgument>([&] { next_token_floor(test_chain(2, 1, uniform(3), good), 4); },
                                 "initial distribution length (got 3, expected 2)");
   check_throws<DataError>(
-      [&] { next_token_floor(test_chain(2, 1, {0.5, 0.6}, good), 4); },
+      [&] {
+        next_token_floor(test_chain(2, 1, {0.5, 0.6}, good), 4);
+      },
       "initial distribution sum");
   check_throws<InvalidArgument>([&] { next_token_floor(test_chain(2, 0, uniform(2), good), 4); },
                                 "order (got 0");

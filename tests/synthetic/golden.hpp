@@ -14,9 +14,9 @@ namespace golden {
 
 struct Block {
   std::string kind;
-  std::map<std::string, std::string> values;             // key -> rest of the line
+  std::map<std::string, std::string> values;               // key -> rest of the line
   std::vector<std::pair<std::string, std::string>> lines;  // every line in order
-  std::vector<std::vector<std::int64_t>> rows;           // "row i ..." lines
+  std::vector<std::vector<std::int64_t>> rows;             // "row i ..." lines
 
   const std::string& at(const std::string& k) const {
     auto it = values.find(k);

@@ -20,7 +20,8 @@ using namespace synthrl;
 namespace {
 // Pearson chi-square of observed counts against expected probabilities (cells with E < 5
 // merged into one), returned with its degrees of freedom.
-std::pair<double, double> chi_square(const std::vector<double>& counts, const std::vector<double>& p) {
+std::pair<double, double> chi_square(const std::vector<double>& counts,
+                                     const std::vector<double>& p) {
   double n = 0;
   for (double c : counts) n += c;
   double chi = 0, small_o = 0, small_e = 0;
@@ -42,7 +43,9 @@ std::pair<double, double> chi_square(const std::vector<double>& counts, const st
   return {chi, cells - 1.0};
 }
 // Accept at ~5 sigma: chi2 with k dof has mean k and variance 2k.
-bool chi_ok(std::pair<double, double> r) { return r.first < r.second + 5.0 * std::sqrt(2.0 * r.second); }
+bool chi_ok(std::pair<double, double> r) {
+  return r.first < r.second + 5.0 * std::sqrt(2.0 * r.second);
+}
 
 double entropy(const std::vector<double>& p) {
   double h = 0;
@@ -84,7 +87,8 @@ void check_transitions_chi2(Index V, double tau, std::size_t budget = std::size_
 }
 }  // namespace
 
-TEST_CASE("MarkovChain: transition counts fit the row probabilities (chi-square)", "[synthetic][stats]") {
+TEST_CASE("MarkovChain: transition counts fit the row probabilities (chi-square)",
+          "[synthetic][stats]") {
   check_transitions_chi2<FastSampling>(10, 1.0);
   check_transitions_chi2<FastSampling>(20, 0.3);
   check_transitions_chi2<ExactSampling>(10, 0.5);
@@ -95,7 +99,8 @@ TEST_CASE("MarkovChain: transition counts fit the row probabilities (chi-square)
   check_transitions_chi2<ExactSampling>(10, 1.0, 300);
 }
 
-TEST_CASE("MarkovChain: row entropy follows the temperature (4.57 nats at V=100, tau=1)", "[synthetic][stats]") {
+TEST_CASE("MarkovChain: row entropy follows the temperature (4.57 nats at V=100, tau=1)",
+          "[synthetic][stats]") {
   auto mean_entropy = [](double tau) {
     MarkovChainConfig c;
     c.temperature = tau;
@@ -120,7 +125,8 @@ TEST_CASE("MarkovChain: row entropy follows the temperature (4.57 nats at V=100,
   CHECK(mean_entropy(0.01) < 1.5);
 }
 
-TEST_CASE("MarkovChain: fast mode is deterministic for a seed, whatever the thread count", "[synthetic][stats]") {
+TEST_CASE("MarkovChain: fast mode is deterministic for a seed, whatever the thread count",
+          "[synthetic][stats]") {
   MarkovChainConfig c;
   c.batch = 16;
   c.length = 64;
@@ -142,7 +148,8 @@ TEST_CASE("MarkovChain: fast mode is deterministic for a seed, whatever the thre
   CHECK(x.maxCoeff() < 100);
 }
 
-TEST_CASE("MarkovChain: next() streams the iterations in order and seek() resumes", "[synthetic][mc]") {
+TEST_CASE("MarkovChain: next() streams the iterations in order and seek() resumes",
+          "[synthetic][mc]") {
   MarkovChainConfig c;
   c.batch = 8;
   c.length = 32;
@@ -209,7 +216,8 @@ TEST_CASE("IidTokens and SyntheticMdp: fast mode fits the distributions", "[synt
   CHECK(chi_ok({chi, dof}));
 }
 
-TEST_CASE("alias tables: frequencies match p and zero-probability tokens never appear", "[synthetic][stats]") {
+TEST_CASE("alias tables: frequencies match p and zero-probability tokens never appear",
+          "[synthetic][stats]") {
   std::vector<double> p = {0.5, 0.0, 0.2, 0.1, 0.0, 0.15, 0.05};
   std::vector<AliasEntry> t(p.size());
   std::vector<double> scratch;
@@ -217,7 +225,8 @@ TEST_CASE("alias tables: frequencies match p and zero-probability tokens never a
   build_alias(p.data(), static_cast<Index>(p.size()), t.data(), scratch, work);
   Rng rng(5);
   std::vector<double> counts(p.size());
-  for (int i = 0; i < 200000; ++i) counts[static_cast<std::size_t>(alias_draw(t.data(), p.size(), rng.bits()))] += 1;
+  for (int i = 0; i < 200000; ++i)
+    counts[static_cast<std::size_t>(alias_draw(t.data(), p.size(), rng.bits()))] += 1;
   CHECK(counts[1] == 0);
   CHECK(counts[4] == 0);
   CHECK(chi_ok(chi_square(counts, p)));
@@ -225,7 +234,8 @@ TEST_CASE("alias tables: frequencies match p and zero-probability tokens never a
   CHECK_THROWS_AS(build_alias(bad.data(), 2, t.data(), scratch, work), InvalidArgument);
 }
 
-TEST_CASE("synthetic generators: bad configurations throw with clear messages", "[synthetic][errors]") {
+TEST_CASE("synthetic generators: bad configurations throw with clear messages",
+          "[synthetic][errors]") {
   auto mc = [](auto edit) {
     MarkovChainConfig c;
     edit(c);
@@ -238,8 +248,9 @@ TEST_CASE("synthetic generators: bad configurations throw with clear messages", 
   CHECK_THROWS_AS(mc([](auto& c) { c.temperature = -1; }), InvalidArgument);
   CHECK_THROWS_AS(mc([](auto& c) { c.temperature = std::nan(""); }), InvalidArgument);
   CHECK_THROWS_AS(mc([](auto& c) { c.temperature = INFINITY; }), InvalidArgument);
-  CHECK_THROWS_WITH(mc([](auto& c) { c.batch = 100; }),
-                    "MarkovChain::MarkovChain: batch (got 100, expected a positive multiple of streams (8))");
+  CHECK_THROWS_WITH(
+      mc([](auto& c) { c.batch = 100; }),
+      "MarkovChain::MarkovChain: batch (got 100, expected a positive multiple of streams (8))");
   CHECK_THROWS_AS(mc([](auto& c) { c.length = 0; }), InvalidArgument);
   {
     MarkovChainConfig c;
@@ -257,7 +268,11 @@ TEST_CASE("synthetic generators: bad configurations throw with clear messages", 
   };
   CHECK_THROWS_AS(mdp([](auto& c) { c.states = 0; }), InvalidArgument);
   CHECK_THROWS_AS(mdp([](auto& c) { c.policy_temperature = 0; }), InvalidArgument);
-  CHECK_THROWS_AS(mdp([](auto& c) { c.states = 3000000; c.actions = 3000000; }), InvalidArgument);
+  CHECK_THROWS_AS(mdp([](auto& c) {
+                    c.states = 3000000;
+                    c.actions = 3000000;
+                  }),
+                  InvalidArgument);
   CHECK_THROWS_AS(mdp([](auto& c) { c.trajectories = 5000000; }), InvalidArgument);
   CHECK_THROWS_AS(make_token_map(10, 5, 0), InvalidArgument);
   IidTokensConfig ic;
@@ -376,14 +391,16 @@ TEST_CASE("CSV files: written atomically, read back, malformed files rejected", 
 }
 
 #ifdef SYNTHRL_HAVE_HDF5
-TEST_CASE("HDF5 files: tokens and transitions round trip with their attributes", "[synthetic][io]") {
+TEST_CASE("HDF5 files: tokens and transitions round trip with their attributes",
+          "[synthetic][io]") {
   const auto dir = std::filesystem::temp_directory_path() / "synthrl_synthetic_h5";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "tok.h5").string();
   TokenMat x(2, 3), y;
   x << 1, 2, 3, 4, 5, 6;
-  write_token_hdf5(path, x, y, {{"scheme", std::string("mc")}, {"states", std::int64_t{7}},
-                                {"temperature", 0.5}});
+  write_token_hdf5(
+      path, x, y,
+      {{"scheme", std::string("mc")}, {"states", std::int64_t{7}}, {"temperature", 0.5}});
   auto d = read_token_hdf5(path);
   CHECK(d.tokens == x);
   CHECK(d.targets.size() == 0);
@@ -411,7 +428,9 @@ TEST_CASE("HDF5 files: tokens and transitions round trip with their attributes",
 }
 #endif
 
-TEST_CASE("SyntheticMdp: next() streams trajectories in order, seek() resumes, threads do not matter", "[synthetic][mdp]") {
+TEST_CASE(
+    "SyntheticMdp: next() streams trajectories in order, seek() resumes, threads do not matter",
+    "[synthetic][mdp]") {
   MdpConfig c;
   c.states = 20;
   c.actions = 5;

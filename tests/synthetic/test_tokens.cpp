@@ -54,7 +54,8 @@ void check_golden(const TokenMat& ids, const golden::Block& b) {
 }
 }  // namespace
 
-TEST_CASE("MarkovChain: exact mode reproduces the numpy reference token for token", "[synthetic][mc]") {
+TEST_CASE("MarkovChain: exact mode reproduces the numpy reference token for token",
+          "[synthetic][mc]") {
   int cases = 0;
   for (const auto& b : golden::read("mc.txt")) {
     if (b.kind != "mc") continue;
@@ -63,15 +64,16 @@ TEST_CASE("MarkovChain: exact mode reproduces the numpy reference token for toke
               << " W=" << cfg.streams << " B=" << cfg.batch << " L=" << cfg.length);
     cfg.threads = (cases % 2) + 1;
     MarkovChain<ExactSampling> mc(cfg);
-    const TokenMat ids = run_iterations(mc, b.i("first_iteration"), b.i("iterations"), cfg.batch,
-                                        cfg.length);
+    const TokenMat ids =
+        run_iterations(mc, b.i("first_iteration"), b.i("iterations"), cfg.batch, cfg.length);
     check_golden(ids, b);
     ++cases;
   }
   CHECK(cases >= 55);
 }
 
-TEST_CASE("MarkovChain: rows and the initial distribution match numpy's softmax", "[synthetic][mc]") {
+TEST_CASE("MarkovChain: rows and the initial distribution match numpy's softmax",
+          "[synthetic][mc]") {
   for (const auto& b : golden::read("mc.txt")) {
     if (b.kind != "mc_rows") continue;
     MarkovChainConfig cfg;
@@ -114,7 +116,8 @@ TEST_CASE("IidTokens: exact mode reproduces numpy's multinomial argmax", "[synth
     }
     INFO("V=" << c.states << " W=" << c.streams << " " << b.at("distribution"));
     IidTokens<ExactSampling> g(c);
-    check_golden(run_iterations(g, b.i("first_iteration"), b.i("iterations"), c.batch, c.length), b);
+    check_golden(run_iterations(g, b.i("first_iteration"), b.i("iterations"), c.batch, c.length),
+                 b);
     ++cases;
   }
   CHECK(cases == 9);

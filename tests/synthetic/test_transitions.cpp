@@ -11,7 +11,8 @@
 
 using namespace synthrl;
 
-TEST_CASE("softmax_torch_f32: bit-identical to torch's float32 exp and softmax", "[synthetic][mdp]") {
+TEST_CASE("softmax_torch_f32: bit-identical to torch's float32 exp and softmax",
+          "[synthetic][mdp]") {
   int rows = 0, exps = 0;
   for (const auto& b : golden::read("mdp.txt")) {
     for (const auto& [key, rest] : b.lines) {
@@ -38,7 +39,8 @@ TEST_CASE("softmax_torch_f32: bit-identical to torch's float32 exp and softmax",
         std::string pair;
         while (is >> pair) {
           const auto colon = pair.find(':');
-          const auto x = std::bit_cast<float>(static_cast<std::uint32_t>(std::stoul(pair.substr(0, colon))));
+          const auto x =
+              std::bit_cast<float>(static_cast<std::uint32_t>(std::stoul(pair.substr(0, colon))));
           const auto want = static_cast<std::uint32_t>(std::stoul(pair.substr(colon + 1)));
           INFO("x=" << x);
           REQUIRE(std::bit_cast<std::uint32_t>(expf_sleef(x)) == want);
@@ -94,7 +96,8 @@ TEST_CASE("SyntheticMdp: exact mode reproduces the reference generator", "[synth
 
 #include "synthrl/synthetic/transitions.hpp"
 
-TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws", "[synthetic][iid]") {
+TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws",
+          "[synthetic][iid]") {
   int n_iid = 0, n_tab = 0, n_map = 0;
   for (const auto& b : golden::read("mdp.txt")) {
     if (b.kind == "iid_transitions") {
@@ -138,8 +141,8 @@ TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws",
       ++n_tab;
     } else if (b.kind == "pair_mapping") {
       const auto want = golden::numbers<std::int64_t>(b.at("map"));
-      const auto m = make_pair_map(b.i("states"), b.i("actions"),
-                                   static_cast<std::uint32_t>(b.u("seed")));
+      const auto m =
+          make_pair_map(b.i("states"), b.i("actions"), static_cast<std::uint32_t>(b.u("seed")));
       REQUIRE(m.size() == want.size());
       for (std::size_t i = 0; i < m.size(); ++i) CHECK(m[i] == want[i]);
       ++n_map;
@@ -152,7 +155,8 @@ TEST_CASE("IidTransitions and IndexTables: reproduce numpy's RandomState draws",
 
 #include "synthrl/synthetic/detail/mt_prefix.hpp"
 
-TEST_CASE("mt_first_doubles: equals seed(k) then random_sample() for many seeds", "[synthetic][mdp]") {
+TEST_CASE("mt_first_doubles: equals seed(k) then random_sample() for many seeds",
+          "[synthetic][mdp]") {
   std::vector<std::uint32_t> seeds;
   for (std::uint32_t k = 0; k < 3000; ++k) seeds.push_back(k * 2654435761u);
   seeds.push_back(0xFFFFFFFFu);

@@ -29,7 +29,8 @@ std::string slurp(const std::string& path) {
 std::string unhex(const std::string& h) {
   REQUIRE(h.size() % 2 == 0);
   std::string out;
-  for (std::size_t i = 0; i < h.size(); i += 2) out.push_back(static_cast<char>(std::stoi(h.substr(i, 2), nullptr, 16)));
+  for (std::size_t i = 0; i < h.size(); i += 2)
+    out.push_back(static_cast<char>(std::stoi(h.substr(i, 2), nullptr, 16)));
   return out;
 }
 
@@ -128,7 +129,12 @@ TEST_CASE("Gpt2Bpe: pieces and ids match the oracle on edge cases", "[text]") {
 TEST_CASE("Gpt2Bpe: every byte string round-trips", "[text]") {
   Gpt2Bpe bpe = oracle_bpe();
   std::mt19937 gen(7);  // raw engine output is the same on every standard library
-  const std::string alphabet = "aet 's\n\t.,0" "\xc3\xa9" "\xe4\xb8\xad" "\xf0\x9f\x91\x8d" "\xff\x80";
+  const std::string alphabet =
+      "aet 's\n\t.,0"
+      "\xc3\xa9"
+      "\xe4\xb8\xad"
+      "\xf0\x9f\x91\x8d"
+      "\xff\x80";
   for (int trial = 0; trial < 300; ++trial) {
     std::string x;
     const unsigned len = gen() % 40;
@@ -149,7 +155,7 @@ TEST_CASE("Gpt2Bpe: every byte string round-trips", "[text]") {
 
 TEST_CASE("gpt2_byte_to_unicode: GPT-2's table and its inverse", "[text]") {
   const auto& t = gpt2_byte_to_unicode();
-  CHECK(t[' '] == 0x120);  // 'Ġ'
+  CHECK(t[' '] == 0x120);   // 'Ġ'
   CHECK(t['\n'] == 0x10A);  // 'Ċ'
   CHECK(t[0] == 0x100);
   CHECK(t[0xAD] == 0x143);
@@ -180,27 +186,28 @@ TEST_CASE("utf8_decode_at: strict decoding, invalid bytes escape one at a time",
   CHECK(utf8_valid("caf\xc3\xa9"));
   CHECK_FALSE(utf8_valid("caf\xc3"));
   std::string s;
-  for (char32_t cp : {U'a', char32_t{0xE9}, char32_t{0x4E2D}, char32_t{0x10FFFF}}) utf8_append(s, cp);
+  for (char32_t cp : {U'a', char32_t{0xE9}, char32_t{0x4E2D}, char32_t{0x10FFFF}})
+    utf8_append(s, cp);
   CHECK(dec(s) == std::vector<char32_t>{U'a', 0xE9, 0x4E2D, 0x10FFFF});
 }
 
 TEST_CASE("char_class: letters, numbers and whitespace from the Unicode tables", "[text]") {
   CHECK(char_class(U'z') == CharClass::kLetter);
-  CHECK(char_class(0xE9) == CharClass::kLetter);      // é
-  CHECK(char_class(0x3B1) == CharClass::kLetter);     // α
-  CHECK(char_class(0x4E2D) == CharClass::kLetter);    // 中
-  CHECK(char_class(0x2F800) == CharClass::kLetter);   // CJK compatibility ideograph
+  CHECK(char_class(0xE9) == CharClass::kLetter);     // é
+  CHECK(char_class(0x3B1) == CharClass::kLetter);    // α
+  CHECK(char_class(0x4E2D) == CharClass::kLetter);   // 中
+  CHECK(char_class(0x2F800) == CharClass::kLetter);  // CJK compatibility ideograph
   CHECK(char_class(U'7') == CharClass::kNumber);
-  CHECK(char_class(0x663) == CharClass::kNumber);     // Arabic-Indic 3
-  CHECK(char_class(0x216B) == CharClass::kNumber);    // Ⅻ (Nl)
-  CHECK(char_class(0xBD) == CharClass::kNumber);      // ½ (No)
+  CHECK(char_class(0x663) == CharClass::kNumber);   // Arabic-Indic 3
+  CHECK(char_class(0x216B) == CharClass::kNumber);  // Ⅻ (Nl)
+  CHECK(char_class(0xBD) == CharClass::kNumber);    // ½ (No)
   CHECK(char_class(0x3000) == CharClass::kSpace);
   CHECK(char_class(0x85) == CharClass::kSpace);
   CHECK(char_class(0xA0) == CharClass::kSpace);
-  CHECK(char_class(0x1C) == CharClass::kOther);       // isspace() in Python, not White_Space
-  CHECK(char_class(0x301) == CharClass::kOther);      // combining acute (Mn)
-  CHECK(char_class(0x1F44D) == CharClass::kOther);    // emoji
-  CHECK(char_class(0xDCFF) == CharClass::kOther);     // escaped invalid byte
+  CHECK(char_class(0x1C) == CharClass::kOther);     // isspace() in Python, not White_Space
+  CHECK(char_class(0x301) == CharClass::kOther);    // combining acute (Mn)
+  CHECK(char_class(0x1F44D) == CharClass::kOther);  // emoji
+  CHECK(char_class(0xDCFF) == CharClass::kOther);   // escaped invalid byte
   CHECK(char_class(0x10FFFF) == CharClass::kOther);
   const auto sorted = [](const auto& table) {
     for (std::size_t k = 0; k < std::size(table); ++k) {
@@ -216,8 +223,12 @@ TEST_CASE("char_class: letters, numbers and whitespace from the Unicode tables",
 }
 
 TEST_CASE("read_json_int_object: escapes, surrogate pairs, raw UTF-8 and strict errors", "[text]") {
-  const auto parse = [](const std::string& s) { return detail::read_json_int_object(s, "T::f", "v.json"); };
-  const auto r = parse(" {\"a\\u00e9\\ud83d\\ude00\\n\": 3, \"\\\"\\\\\\/\\b\\f\\r\\t\": 0,\n \"\xc3\xa9\xe4\xb8\xad\" : 2147483647 } \n");
+  const auto parse = [](const std::string& s) {
+    return detail::read_json_int_object(s, "T::f", "v.json");
+  };
+  const auto r = parse(
+      " {\"a\\u00e9\\ud83d\\ude00\\n\": 3, \"\\\"\\\\\\/\\b\\f\\r\\t\": 0,\n "
+      "\"\xc3\xa9\xe4\xb8\xad\" : 2147483647 } \n");
   REQUIRE(r.size() == 3);
   CHECK(r[0].first == "a\xc3\xa9\xf0\x9f\x98\x80\n");
   CHECK(r[0].second == 3);
@@ -226,12 +237,16 @@ TEST_CASE("read_json_int_object: escapes, surrogate pairs, raw UTF-8 and strict 
   CHECK(r[2].second == 2147483647);
   CHECK(parse("{}").empty());
   CHECK_THAT(what_of([&] { parse("{\"a\": 1,\n \"b\" 2}"); }),
-             Catch::Contains("'v.json' line 2, column 6: expected ':' after a key") && Catch::StartsWith("T::f: "));
+             Catch::Contains("'v.json' line 2, column 6: expected ':' after a key") &&
+                 Catch::StartsWith("T::f: "));
   CHECK_THAT(what_of([&] { parse("{\"a\": 1, \"a\": 2}"); }), Catch::Contains("duplicate key"));
-  CHECK_THAT(what_of([&] { parse("{\"\\ud83d\": 1}"); }), Catch::Contains("high surrogate without a low one"));
+  CHECK_THAT(what_of([&] { parse("{\"\\ud83d\": 1}"); }),
+             Catch::Contains("high surrogate without a low one"));
   CHECK_THAT(what_of([&] { parse("{\"\\ude00\": 1}"); }), Catch::Contains("lone low surrogate"));
-  CHECK_THAT(what_of([&] { parse("{\"\\ud83dx\\u0041\": 1}"); }), Catch::Contains("high surrogate"));
-  CHECK_THAT(what_of([&] { parse("{\"\\ud83d\\u0041\": 1}"); }), Catch::Contains("high surrogate followed by"));
+  CHECK_THAT(what_of([&] { parse("{\"\\ud83dx\\u0041\": 1}"); }),
+             Catch::Contains("high surrogate"));
+  CHECK_THAT(what_of([&] { parse("{\"\\ud83d\\u0041\": 1}"); }),
+             Catch::Contains("high surrogate followed by"));
   CHECK_THAT(what_of([&] { parse("{\"\\u12g4\": 1}"); }), Catch::Contains("bad \\u escape"));
   CHECK_THAT(what_of([&] { parse("{\"\\q\": 1}"); }), Catch::Contains("bad escape"));
   CHECK_THAT(what_of([&] { parse("{\"a\": 1,}"); }), Catch::Contains("expected a string key"));
@@ -239,7 +254,8 @@ TEST_CASE("read_json_int_object: escapes, surrogate pairs, raw UTF-8 and strict 
   CHECK_THAT(what_of([&] { parse("{\"a\": -1}"); }), Catch::Contains("negative"));
   CHECK_THAT(what_of([&] { parse("{\"a\": 1.5}"); }), Catch::Contains("non-integer"));
   CHECK_THAT(what_of([&] { parse("{\"a\": 2147483648}"); }), Catch::Contains("too large"));
-  CHECK_THAT(what_of([&] { parse("{\"a\": \"1\"}"); }), Catch::Contains("expected an integer value"));
+  CHECK_THAT(what_of([&] { parse("{\"a\": \"1\"}"); }),
+             Catch::Contains("expected an integer value"));
   CHECK_THAT(what_of([&] { parse("{\"a\": 1} x"); }), Catch::Contains("content after the object"));
   CHECK_THAT(what_of([&] { parse("{\"a\tb\": 1}"); }), Catch::Contains("control character"));
   CHECK_THAT(what_of([&] { parse("{\"a\xff\": 1}"); }), Catch::Contains("invalid UTF-8"));
@@ -263,8 +279,13 @@ TEST_CASE("Gpt2Bpe: malformed files and unknown ids are refused with clear error
     }
     return j + extra + "}";
   };
-  const std::string ok = vocab(", \"\xc4\xa0" "a\": 256, \"\xc4\xa0" "ab\": 257, \"\xf0\x9f\x98\x80\": 300");
-  Gpt2Bpe b = Gpt2Bpe::from_strings(ok, "#version: 0.2\n\xc4\xa0 a\n\xc4\xa0" "a b\r\n\n");
+  const std::string ok = vocab(
+      ", \"\xc4\xa0"
+      "a\": 256, \"\xc4\xa0"
+      "ab\": 257, \"\xf0\x9f\x98\x80\": 300");
+  Gpt2Bpe b = Gpt2Bpe::from_strings(ok,
+                                    "#version: 0.2\n\xc4\xa0 a\n\xc4\xa0"
+                                    "a b\r\n\n");
   CHECK(b.vocab_size() == 301);
   CHECK(b.tokens() == 259);
   CHECK(b.merges() == 2);
@@ -274,7 +295,8 @@ TEST_CASE("Gpt2Bpe: malformed files and unknown ids are refused with clear error
   CHECK_THROWS_AS(b.decode(gap), OutOfRange);  // no token has id 258
   CHECK_THROWS_AS(b.decode(neg), OutOfRange);
   CHECK_THROWS_AS(b.decode(big), OutOfRange);
-  CHECK_THAT(what_of([&] { b.decode(emoji); }), Catch::Contains("not spelt in GPT-2's byte alphabet"));
+  CHECK_THAT(what_of([&] { b.decode(emoji); }),
+             Catch::Contains("not spelt in GPT-2's byte alphabet"));
   // Merges without a header line are all used.
   CHECK(Gpt2Bpe::from_strings(ok, "\xc4\xa0 a").encode(" a") == std::vector<std::int32_t>{256});
 
@@ -284,10 +306,13 @@ TEST_CASE("Gpt2Bpe: malformed files and unknown ids are refused with clear error
              Catch::Contains("'merges.txt' line 2: the merged token is not in the vocabulary"));
   CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "#version: 0.2\n\nx y\n"); }),
              Catch::Contains("'merges.txt' line 2"));
-  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "a  b\n"); }), Catch::Contains("two tokens separated by one space"));
+  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "a  b\n"); }),
+             Catch::Contains("two tokens separated by one space"));
   CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "a b c\n"); }), Catch::Contains("line 1"));
-  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "\xf0\x9f\x98\x80 a\n"); }), Catch::Contains("byte alphabet"));
-  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(vocab(", \"xyz\": 5"), ""); }), Catch::Contains("one token per id"));
+  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(ok, "\xf0\x9f\x98\x80 a\n"); }),
+             Catch::Contains("byte alphabet"));
+  CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings(vocab(", \"xyz\": 5"), ""); }),
+             Catch::Contains("one token per id"));
   CHECK_THAT(what_of([&] { Gpt2Bpe::from_strings("{}", ""); }), Catch::Contains("no tokens"));
   CHECK_THROWS_AS(Gpt2Bpe::from_files(kDir + "no-such-vocab.json", kDir + "merges.txt"), IoError);
   CHECK_THAT(what_of([&] { Gpt2Bpe::from_files(kDir + "merges.txt", kDir + "merges.txt"); }),

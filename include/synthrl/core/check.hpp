@@ -80,9 +80,10 @@ void check_finite(std::string_view where, std::string_view name, const M& m) {
   for (Index i = 0; i < m.rows(); ++i)
     for (Index j = 0; j < m.cols(); ++j)
       if (!std::isfinite(static_cast<double>(m(i, j))))
-        fail<DataError>(where, std::string(name) + " entry (" + std::to_string(i) + ", " +
-                                   std::to_string(j) + ")",
-                        m(i, j), "a finite number");
+        fail<DataError>(
+            where,
+            std::string(name) + " entry (" + std::to_string(i) + ", " + std::to_string(j) + ")",
+            m(i, j), "a finite number");
 }
 
 /// backward() before forward() is a call-order error.

@@ -24,10 +24,10 @@ class Error {
   [[nodiscard]] virtual const char* what() const noexcept = 0;
 };
 
-#define SYNTHRL_DEFINE_ERROR(Name, StdBase)                                          \
-  class Name : public StdBase, public Error {                                        \
-   public:                                                                           \
-    explicit Name(const std::string& msg) : StdBase(msg) {}                          \
+#define SYNTHRL_DEFINE_ERROR(Name, StdBase)                                              \
+  class Name : public StdBase, public Error {                                            \
+   public:                                                                               \
+    explicit Name(const std::string& msg) : StdBase(msg) {}                              \
     [[nodiscard]] const char* what() const noexcept override { return StdBase::what(); } \
   };
 

@@ -61,8 +61,7 @@ inline double quantile_linear(const std::vector<double>& sorted, double q) {
 }
 
 /// [Q(alpha), Q(1 - alpha)] of the replicates, alpha = (1 - level)/2 (sorts `replicates`).
-inline std::pair<double, double> percentile_interval(std::vector<double> replicates,
-                                                     double level) {
+inline std::pair<double, double> percentile_interval(std::vector<double> replicates, double level) {
   require(level > 0.0 && level < 1.0, "percentile_interval", "confidence level", level,
           "in (0, 1)");
   std::sort(replicates.begin(), replicates.end());
@@ -81,9 +80,8 @@ inline void resample_into(const TaskScores& scores, Rng& rng, TaskScores& out) {
 
 /// theta*_b of B stratified resamples of `scores`, in draw order.
 template <class Statistic>
-  requires std::invocable<Statistic&, const TaskScores&>
-std::vector<double> bootstrap_replicates(const TaskScores& scores, Statistic statistic,
-                                         const BootstrapOptions& options = {}) {
+requires std::invocable<Statistic&, const TaskScores&> std::vector<double> bootstrap_replicates(
+    const TaskScores& scores, Statistic statistic, const BootstrapOptions& options = {}) {
   check_task_scores("bootstrap_replicates", scores);
   check_bootstrap_options("bootstrap_replicates", options);
   Rng rng(options.seed);
@@ -98,10 +96,9 @@ std::vector<double> bootstrap_replicates(const TaskScores& scores, Statistic sta
 
 /// theta*_b of B resamples of X and Y, each stratified by task, independent of each other.
 template <class Statistic>
-  requires std::invocable<Statistic&, const TaskScores&, const TaskScores&>
-std::vector<double> bootstrap_replicates(const TaskScores& x, const TaskScores& y,
-                                         Statistic statistic,
-                                         const BootstrapOptions& options = {}) {
+requires std::invocable<Statistic&, const TaskScores&, const TaskScores&> std::vector<double>
+bootstrap_replicates(const TaskScores& x, const TaskScores& y, Statistic statistic,
+                     const BootstrapOptions& options = {}) {
   check_task_scores("bootstrap_replicates", x, "X");
   check_task_scores("bootstrap_replicates", y, "Y");
   check_bootstrap_options("bootstrap_replicates", options);
@@ -118,9 +115,8 @@ std::vector<double> bootstrap_replicates(const TaskScores& x, const TaskScores& 
 
 /// theta(scores) with its stratified-bootstrap percentile CI.
 template <class Statistic>
-  requires std::invocable<Statistic&, const TaskScores&>
-Estimate bootstrap_estimate(const TaskScores& scores, Statistic statistic,
-                            const BootstrapOptions& options = {}) {
+requires std::invocable<Statistic&, const TaskScores&> Estimate bootstrap_estimate(
+    const TaskScores& scores, Statistic statistic, const BootstrapOptions& options = {}) {
   const auto [lower, upper] =
       percentile_interval(bootstrap_replicates(scores, statistic, options), options.level);
   return {statistic(scores), lower, upper};
@@ -128,9 +124,9 @@ Estimate bootstrap_estimate(const TaskScores& scores, Statistic statistic,
 
 /// theta(X, Y) with its percentile CI from independent stratified resamples of X and Y.
 template <class Statistic>
-  requires std::invocable<Statistic&, const TaskScores&, const TaskScores&>
-Estimate bootstrap_estimate(const TaskScores& x, const TaskScores& y, Statistic statistic,
-                            const BootstrapOptions& options = {}) {
+requires std::invocable<Statistic&, const TaskScores&, const TaskScores&> Estimate
+bootstrap_estimate(const TaskScores& x, const TaskScores& y, Statistic statistic,
+                   const BootstrapOptions& options = {}) {
   const auto [lower, upper] =
       percentile_interval(bootstrap_replicates(x, y, statistic, options), options.level);
   return {statistic(x, y), lower, upper};

@@ -17,11 +17,16 @@ namespace synthrl {
 inline std::string latex_escape(std::string_view text) {
   std::string out;
   for (char c : text) {
-    if (c == '\\') out += "\\textbackslash{}";
-    else if (c == '~') out += "\\textasciitilde{}";
-    else if (c == '^') out += "\\textasciicircum{}";
-    else if (std::string_view("_%&#${}").find(c) != std::string_view::npos) out += {'\\', c};
-    else out += c == '\n' || c == '\r' ? ' ' : c;
+    if (c == '\\')
+      out += "\\textbackslash{}";
+    else if (c == '~')
+      out += "\\textasciitilde{}";
+    else if (c == '^')
+      out += "\\textasciicircum{}";
+    else if (std::string_view("_%&#${}").find(c) != std::string_view::npos)
+      out += {'\\', c};
+    else
+      out += c == '\n' || c == '\r' ? ' ' : c;
   }
   return out;
 }

@@ -55,8 +55,8 @@ inline double probability_of_improvement(const TaskScores& x, const TaskScores& 
 /// P(X > Y) with its stratified-bootstrap percentile CI (X and Y resampled independently).
 inline Estimate probability_of_improvement_estimate(const TaskScores& x, const TaskScores& y,
                                                     const BootstrapOptions& options = {}) {
-  require(x.size() == y.size(), "probability_of_improvement_estimate", "tasks of X and Y",
-          x.size(), std::to_string(y.size()) + " (the tasks of Y)");
+  require(x.size() == y.size(), "probability_of_improvement_estimate", "tasks of X and Y", x.size(),
+          std::to_string(y.size()) + " (the tasks of Y)");
   return bootstrap_estimate(x, y, probability_of_improvement, options);
 }
 

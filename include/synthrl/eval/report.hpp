@@ -21,8 +21,8 @@
 #include <utility>
 #include <vector>
 
-#include "synthrl/core/format.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/format.hpp"
 #include "synthrl/eval/escape.hpp"
 
 namespace synthrl {
@@ -32,7 +32,7 @@ struct RunRecord {
   std::string dataset;  ///< row label, e.g. "hopper-medium"
   std::string variant;  ///< column label, e.g. "CQL+MDP"
   std::int64_t seed = 0;
-  double value = 0.0;   ///< the chosen metric (final or best)
+  double value = 0.0;     ///< the chosen metric (final or best)
   double fraction = 1.0;  ///< fraction of the offline data fine-tuned on (RatioTable columns)
 };
 
@@ -116,7 +116,8 @@ std::string latex_rows(const Rows& all, Best best_of) {
         s += " & -";
         continue;
       }
-      s += " & " + (best[i] ? "\\textbf{" + fmt1(c.mean) + "}" : fmt1(c.mean)) + " $\\pm$ " + fmt1(c.std);
+      s += " & " + (best[i] ? "\\textbf{" + fmt1(c.mean) + "}" : fmt1(c.mean)) + " $\\pm$ " +
+           fmt1(c.std);
     }
     s += " \\\\\n";
   }
@@ -177,13 +178,15 @@ class ResultTable {
   }
   /// Average row: mean over datasets of the per-dataset means (NaN if a dataset is missing).
   Cell average(const std::string& variant) const {
-    return report_detail::average_over(datasets_, [&](const std::string& d) { return cell(d, variant); });
+    return report_detail::average_over(datasets_,
+                                       [&](const std::string& d) { return cell(d, variant); });
   }
 
   /// Format: "markdown", "csv" or "latex". Best mean of each row is bold (markdown/LaTeX) or
   /// flagged with a `best` column entry (csv: one row per cell).
   std::string render(const std::string& format, const std::string& metric_name) const {
-    if (format == "markdown") return render_text(metric_name, "| ", " | ", " |", "**", "**", " ± ", true);
+    if (format == "markdown")
+      return render_text(metric_name, "| ", " | ", " |", "**", "**", " ± ", true);
     if (format == "latex") return render_latex(metric_name);
     if (format == "csv") return render_csv();
     fail<InvalidArgument>("ResultTable::render", "format", format, "markdown, csv or latex");
@@ -212,9 +215,9 @@ class ResultTable {
     out.emplace_back("Average", avg);
     return out;
   }
-  std::string render_text(const std::string& metric, const std::string& open, const std::string& sep,
-                          const std::string& close, const std::string& b0, const std::string& b1,
-                          const std::string& pm, bool rule) const {
+  std::string render_text(const std::string& metric, const std::string& open,
+                          const std::string& sep, const std::string& close, const std::string& b0,
+                          const std::string& b1, const std::string& pm, bool rule) const {
     std::string s = open + metric;
     for (const auto& v : variants_) s += sep + v;
     s += close + "\n";
@@ -273,14 +276,16 @@ class RatioTable {
 
   /// `variant_order` fixes the group order (others follow alphabetically). Every record's
   /// fraction must be in (0, 1].
-  explicit RatioTable(const std::vector<RunRecord>& runs, std::vector<std::string> variant_order = {}) {
+  explicit RatioTable(const std::vector<RunRecord>& runs,
+                      std::vector<std::string> variant_order = {}) {
     std::map<Key, std::vector<double>> groups;
     std::vector<std::string> vs;
     std::set<std::pair<std::string, double>> cols;
     std::set<double> fr;
     for (const auto& r : runs) {
       if (!(r.fraction > 0.0 && r.fraction <= 1.0))
-        fail<InvalidArgument>("RatioTable::RatioTable", "fraction of " + r.dataset + "/" + r.variant, r.fraction,
+        fail<InvalidArgument>("RatioTable::RatioTable",
+                              "fraction of " + r.dataset + "/" + r.variant, r.fraction,
                               "in (0, 1]");
       groups[{r.dataset, r.variant, r.fraction}].push_back(r.value);
       datasets_.push_back(r.dataset);
@@ -306,8 +311,8 @@ class RatioTable {
   }
   /// Average row entry (NaN when a dataset lacks this variant and fraction).
   Cell average(const std::string& variant, double fraction) const {
-    return report_detail::average_over(datasets_,
-                                       [&](const std::string& d) { return cell(d, variant, fraction); });
+    return report_detail::average_over(
+        datasets_, [&](const std::string& d) { return cell(d, variant, fraction); });
   }
 
   /// Format: "markdown" (headers "<variant> <percent>"), "latex" (a \multicolumn row of variants

@@ -29,8 +29,8 @@ inline void check_task_scores(std::string_view where, const TaskScores& scores,
     const std::string task = std::string(name) + " of task " + std::to_string(t);
     require(!scores[t].empty(), where, task + ": runs", 0, ">= 1 run");
     for (std::size_t i = 0; i < scores[t].size(); ++i)
-      require(std::isfinite(scores[t][i]), where, task + ", run " + std::to_string(i),
-              scores[t][i], "a finite score");
+      require(std::isfinite(scores[t][i]), where, task + ", run " + std::to_string(i), scores[t][i],
+              "a finite score");
   }
 }
 

@@ -7,8 +7,9 @@
 ///   f.commit();                          // rename(temp, target): atomic on POSIX file systems
 ///   // destroyed without commit(): the temporary file is removed, the target is untouched.
 ///
-/// The temporary name is unique (created with O_EXCL), so concurrent writers of the same target never share a
-/// temporary file; the last commit wins. Needs only POSIX and the standard library (no HDF5).
+/// The temporary name is unique (created with O_EXCL), so concurrent writers of the same target
+/// never share a temporary file; the last commit wins. Needs only POSIX and the standard library
+/// (no HDF5).
 
 #include <fcntl.h>   // open
 #include <unistd.h>  // close, fsync
@@ -40,8 +41,8 @@ class AtomicFile {
     // Like mkstemp (unique name, O_EXCL) but with mode 0666 minus the umask, as a plain open()
     // gives, where mkstemp would make every written file 0600.
     static std::atomic<std::uint64_t> counter{0};
-    const auto clock = static_cast<std::uint64_t>(
-        std::chrono::steady_clock::now().time_since_epoch().count());
+    const auto clock =
+        static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
     for (int attempt = 0;; ++attempt) {
       std::uint64_t h = clock ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
                         (counter.fetch_add(1) * 0x9e3779b97f4a7c15ULL);

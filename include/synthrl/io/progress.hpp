@@ -89,8 +89,10 @@ class ProgressBar {
                   format_seconds(el).c_str(), format_seconds(eta).c_str());
     line += buf;
     if (!extra.empty()) line.append("  ").append(extra);
-    if (tty_) line += "\x1b[K";  // clear the rest of the line
-    else line += '\n';
+    if (tty_)
+      line += "\x1b[K";  // clear the rest of the line
+    else
+      line += '\n';
     std::fputs(line.c_str(), stderr);
     std::fflush(stderr);
   }

@@ -7,7 +7,8 @@
 ///   Gelu   (GPT-2 tanh approximation, arXiv:1606.08415)
 ///          u = k (x + 0.044715 x^3), k = sqrt(2/pi)
 ///          y = 0.5 x (1 + tanh(u))             cache x    dx = dy * (0.5 (1 + t)
-///                                                              + 0.5 x (1 - t^2) k (1 + 3*0.044715 x^2)),
+///                                                              + 0.5 x (1 - t^2) k (1 + 3*0.044715
+///                                                              x^2)),
 ///                                                         t = tanh(u)
 
 #include <cmath>

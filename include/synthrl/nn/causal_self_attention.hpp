@@ -213,10 +213,10 @@ class CausalSelfAttention {
   void backward_item(Index bh, const Mat<T>& dY, Scratch& sc) {
     const Index b = bh / H_, h = bh % H_, L = T_, a0 = bh * L;
     const T scale = T(1) / std::sqrt(static_cast<T>(C_ / H_));
-    const Mat<T>& qkv = c_attn_.output();                           // (B*T, 3C)
+    const Mat<T>& qkv = c_attn_.output();                          // (B*T, 3C)
     const Mat<T>& Pd = att_dropped_ ? attn_drop_.output() : att_;  // (B*H*T, T)
-    const CStrided q = head_of(qkv, b, h, 0), k = head_of(qkv, b, h, 1),
-                   v = head_of(qkv, b, h, 2), dy = head_of(dY, b, h, 0);
+    const CStrided q = head_of(qkv, b, h, 0), k = head_of(qkv, b, h, 1), v = head_of(qkv, b, h, 2),
+                   dy = head_of(dY, b, h, 0);
     Strided dq = head_of(dqkv_, b, h, 0), dk = head_of(dqkv_, b, h, 1),
             dv = head_of(dqkv_, b, h, 2);
     const auto p = att_.middleRows(a0, L);
@@ -264,7 +264,8 @@ class CausalSelfAttention {
     [[maybe_unused]] const int threads = prepare_scratch();
     const Index items = B * H_;
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
-    for (Index bh = 0; bh < items; ++bh) scores_item(bh, qkv, mask, scratch_[detail::thread_index()]);
+    for (Index bh = 0; bh < items; ++bh)
+      scores_item(bh, qkv, mask, scratch_[detail::thread_index()]);
     att_dropped_ = attn_drop_.active();
     const Mat<T>& Pd = att_dropped_ ? attn_drop_.forward_causal(att_) : att_;  // (B*H*T, T)
     SYNTHRL_PARALLEL_FOR_IF(threads > 1 && items > 1, threads)
@@ -278,9 +279,9 @@ class CausalSelfAttention {
   bool att_dropped_ = false, resid_dropped_ = false;  // dropout applied in the last forward
   Linear<T> c_attn_, c_proj_;
   Dropout<T> attn_drop_, resid_drop_;
-  Mat<T> att_;   // (B*H*T, T) softmax probabilities (0 above the diagonal)
-  Mat<T> Y_;     // (B*T, C) attention output before c_proj
-  Mat<T> dqkv_;  // (B*T, 3C)
+  Mat<T> att_;                    // (B*H*T, T) softmax probabilities (0 above the diagonal)
+  Mat<T> Y_;                      // (B*T, C) attention output before c_proj
+  Mat<T> dqkv_;                   // (B*T, 3C)
   std::vector<Scratch> scratch_;  // one per loop thread
 };
 

@@ -61,8 +61,8 @@ class Dropout {
   void train(Rng& rng, SequenceLane lane = {}) {
     if (lane.before < 0 || lane.own < 1 || lane.after < 0)
       fail<InvalidArgument>("Dropout::train", "lane (before, own, after)",
-                            "(" + std::to_string(lane.before) + ", " + std::to_string(lane.own) + ", " +
-                                std::to_string(lane.after) + ")",
+                            "(" + std::to_string(lane.before) + ", " + std::to_string(lane.own) +
+                                ", " + std::to_string(lane.after) + ")",
                             "before >= 0, own >= 1, after >= 0");
     rng_ = &rng;
     lane_ = lane;

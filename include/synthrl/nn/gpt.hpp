@@ -33,8 +33,7 @@ class GptStack {
  public:
   GptStack() = default;
   /// Zero-initialised linear weights (for loading checkpoints).
-  explicit GptStack(const GptConfig& cfg)
-      : cfg_(cfg), ln_f_(cfg.n_embd, cfg.layer_norm_epsilon) {
+  explicit GptStack(const GptConfig& cfg) : cfg_(cfg), ln_f_(cfg.n_embd, cfg.layer_norm_epsilon) {
     cfg.validate("GptStack::GptStack");
     h_.reserve(static_cast<std::size_t>(cfg.n_layer));
     for (Index l = 0; l < cfg.n_layer; ++l) h_.emplace_back(cfg);

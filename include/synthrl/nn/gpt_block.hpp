@@ -105,8 +105,8 @@ class GptBlock {
  private:
   const Mat<T>& forward_impl(Eigen::Ref<const Mat<T>> x, Index B, Index L, const TokenMat* mask) {
     check_cols("GptBlock::forward", "x", x, ln_1_.weight().cols());
-    const Mat<T>& a = mask ? attn_.forward(ln_1_.forward(x), B, L, *mask)
-                           : attn_.forward(ln_1_.forward(x), B, L);
+    const Mat<T>& a =
+        mask ? attn_.forward(ln_1_.forward(x), B, L, *mask) : attn_.forward(ln_1_.forward(x), B, L);
     h_ = x + a;
     const Mat<T>& z = ln_2_.forward(h_);
     const Mat<T>& g = act_ == Activation::kGelu ? gelu_.forward(c_fc_.forward_borrowed(z))
@@ -125,8 +125,8 @@ class GptBlock {
   Gelu<T> gelu_;
   Dropout<T> drop_;
   bool dropped_ = false;  // dropout applied in the last forward
-  Mat<T> h_, y_;    // (B*T, C)
-  Mat<T> dh_, dx_;  // (B*T, C)
+  Mat<T> h_, y_;          // (B*T, C)
+  Mat<T> dh_, dx_;        // (B*T, C)
 };
 
 }  // namespace synthrl

@@ -21,7 +21,7 @@ struct GptConfig {
   double attn_pdrop = 0.1;                    ///< dropout on attention probabilities
   double resid_pdrop = 0.1;                   ///< dropout on attention and MLP outputs
   double layer_norm_epsilon = 1e-5;
-  double initializer_range = 0.02;            ///< GPT-2 init stddev
+  double initializer_range = 0.02;  ///< GPT-2 init stddev
 
   /// (Saturates instead of overflowing for sizes validate refuses.)
   Index inner() const {
@@ -38,8 +38,8 @@ struct GptConfig {
     require(n_embd % n_head == 0, where, "n_embd % n_head", n_embd % n_head, 0);
     require(n_layer >= 1, where, "n_layer", n_layer, ">= 1");
     require(n_inner >= 0, where, "n_inner", n_inner, ">= 0 (0 = 4 * n_embd)");
-    require(activation == Activation::kRelu || activation == Activation::kGelu, where,
-            "activation", static_cast<int>(activation), "relu or gelu");
+    require(activation == Activation::kRelu || activation == Activation::kGelu, where, "activation",
+            static_cast<int>(activation), "relu or gelu");
     for (double p : {attn_pdrop, resid_pdrop})
       require(p >= 0.0 && p < 1.0, where, "dropout probability", p, "in [0, 1)");
     check_positive(where, "layer_norm_epsilon", layer_norm_epsilon);

@@ -5,8 +5,8 @@
 /// `GptStack` (pre-LN blocks + ln_f) and an LM head tied to wte.
 ///
 ///   forward:  x  = wte[tok] + wpe[pos]            tok: (B, T) ids, pos = 0..T-1    x: (B*T, C)
-///             h  = stack(dropout_embd(x))      (blocks + ln_f: nn/gpt.hpp)                                                 h: (B*T, C)
-///             z  = h wte^T                                                     z: (B*T, V)
+///             h  = stack(dropout_embd(x))      (blocks + ln_f: nn/gpt.hpp) h: (B*T, C) z  = h
+///             wte^T                                                     z: (B*T, V)
 ///   loss (next token): L = mean over b, t < T-1 of CE(z[b, t], tok[b, t+1])
 ///   loss (targets):    L = mean over b, t of CE(z[b, t], y[b, t])  (Identity / Mapping tasks)
 ///   backward: dz = (softmax(z) - onehot) / K                         (from the cross-entropy)
@@ -40,10 +40,10 @@ namespace synthrl {
 /// Sizes of the GPT LM (defaults: the paper's pre-training model: V = 100, P = 1024, C = 128,
 /// 3 layers, 1 head, relu MLP 512, dropouts 0.1).
 struct GptLmConfig {
-  Index vocab = 100;       ///< V
-  Index positions = 1024;  ///< P, the longest context
-  GptConfig gpt{};         ///< the transformer
-  double embd_pdrop = 0.1; ///< dropout on wte + wpe
+  Index vocab = 100;        ///< V
+  Index positions = 1024;   ///< P, the longest context
+  GptConfig gpt{};          ///< the transformer
+  double embd_pdrop = 0.1;  ///< dropout on wte + wpe
 
   void validate(const char* where) const {
     require(vocab >= 1, where, "vocab", vocab, ">= 1");
@@ -91,7 +91,8 @@ class GptLm {
     const Mat<T>& te = wte_.forward(tokens);  // (B*T, C), checks ids
     pos_.resize(static_cast<std::size_t>(B * L));
     for (Index b = 0; b < B; ++b)
-      for (Index t = 0; t < L; ++t) pos_[static_cast<std::size_t>(b * L + t)] = static_cast<std::int32_t>(t);
+      for (Index t = 0; t < L; ++t)
+        pos_[static_cast<std::size_t>(b * L + t)] = static_cast<std::int32_t>(t);
     const Mat<T>& pe = wpe_.forward(std::span<const std::int32_t>(pos_));
     x_ = te + pe;
     B_ = B;
@@ -128,7 +129,7 @@ class GptLm {
     dh_.resize(B * L, C);
     double total = 0.0;
     for (Index b = 0; b < B; ++b) {
-      auto hb = h.middleRows(b * L, L);   // (T, C)
+      auto hb = h.middleRows(b * L, L);                // (T, C)
       zb_.noalias() = hb * wte_.weight().transpose();  // (T, V)
       dzb_.resize(L, V);
       for (Index t = 0; t < L; ++t) {
@@ -142,9 +143,9 @@ class GptLm {
           continue;
         }
         if (y < 0 || y >= V)
-          fail<OutOfRange>("GptLm::loss", "target at (" + std::to_string(b) + ", " +
-                                              std::to_string(t) + ")",
-                           y, "[0, " + std::to_string(V) + ")");
+          fail<OutOfRange>("GptLm::loss",
+                           "target at (" + std::to_string(b) + ", " + std::to_string(t) + ")", y,
+                           "[0, " + std::to_string(V) + ")");
         const T mx = zb_.row(t).maxCoeff();
         dzb_.row(t) = (zb_.row(t).array() - mx).exp();
         const T sum = dzb_.row(t).sum();
@@ -153,8 +154,8 @@ class GptLm {
         dzb_(t, y) -= inv;
       }
       if (backward) {
-        wte_.weight_grad().noalias() += dzb_.transpose() * hb;                 // (V, C)
-        dh_.middleRows(b * L, L).noalias() = dzb_ * wte_.weight();            // (T, C)
+        wte_.weight_grad().noalias() += dzb_.transpose() * hb;      // (V, C)
+        dh_.middleRows(b * L, L).noalias() = dzb_ * wte_.weight();  // (T, C)
       }
     }
     if (backward) {
@@ -185,10 +186,10 @@ class GptLm {
   GptStack<T> stack_;
   std::vector<std::int32_t> pos_;  // (B*T)
   Index B_ = 0, L_ = 0;
-  Mat<T> x_;        // (B*T, C) summed embeddings
-  Mat<T> logits_;   // (B*T, V)
-  Mat<T> zb_, dzb_; // (T, V) one sequence's logits and their gradient
-  Mat<T> dh_;       // (B*T, C)
+  Mat<T> x_;         // (B*T, C) summed embeddings
+  Mat<T> logits_;    // (B*T, V)
+  Mat<T> zb_, dzb_;  // (T, V) one sequence's logits and their gradient
+  Mat<T> dh_;        // (B*T, C)
 };
 
 }  // namespace synthrl

@@ -52,8 +52,7 @@ template <class W>
 void init_xavier_uniform(Eigen::DenseBase<W>& weight, double gain, Rng& rng) {
   if (weight.size() < 1)
     fail<InvalidArgument>("init_xavier_uniform", "weight size", weight.size(), ">= 1");
-  const double a =
-      gain * std::sqrt(6.0 / static_cast<double>(weight.rows() + weight.cols()));
+  const double a = gain * std::sqrt(6.0 / static_cast<double>(weight.rows() + weight.cols()));
   init_uniform(weight, -a, a, rng);
 }
 

@@ -139,10 +139,10 @@ class Linear {
   };
 
   bool has_bias_ = true;
-  Mat<T> W_, dW_;       // (out, in)
-  RowVec<T> b_, db_;    // (1, out), empty without bias
-  Mat<T> x_, y_, dx_;   // (N, in), (N, out), (N, in)
-  InputRef in_;         // -> x_ or a borrowed (N, in)
+  Mat<T> W_, dW_;                // (out, in)
+  RowVec<T> b_, db_;             // (1, out), empty without bias
+  Mat<T> x_, y_, dx_;            // (N, in), (N, out), (N, in)
+  InputRef in_;                  // -> x_ or a borrowed (N, in)
   detail::GemmWorkspace<T> ws_;  // GEMM packing buffers, reused
 };
 

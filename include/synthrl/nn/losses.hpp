@@ -68,8 +68,8 @@ template <std::floating_point T>
 T cross_entropy(Eigen::Ref<const Mat<T>> logits, std::span<const std::int32_t> targets,
                 Mat<T>& dlogits, std::int32_t ignore_index = -100) {
   const Index N = logits.rows(), V = logits.cols();
-  require(static_cast<Index>(targets.size()) == N, "cross_entropy", "targets size",
-          targets.size(), N);
+  require(static_cast<Index>(targets.size()) == N, "cross_entropy", "targets size", targets.size(),
+          N);
   require(V >= 1, "cross_entropy", "vocabulary size", V, ">= 1");
   Index K = 0;
   for (Index i = 0; i < N; ++i) {
@@ -104,10 +104,10 @@ T cross_entropy(Eigen::Ref<const Mat<T>> logits, std::span<const std::int32_t> t
 template <std::floating_point T>
 T cross_entropy(Eigen::Ref<const Mat<T>> logits, const TokenMat& targets, Mat<T>& dlogits,
                 std::int32_t ignore_index = -100) {
-  return cross_entropy<T>(logits,
-                          std::span<const std::int32_t>(targets.data(),
-                                                        static_cast<std::size_t>(targets.size())),
-                          dlogits, ignore_index);
+  return cross_entropy<T>(
+      logits,
+      std::span<const std::int32_t>(targets.data(), static_cast<std::size_t>(targets.size())),
+      dlogits, ignore_index);
 }
 
 }  // namespace synthrl

@@ -46,9 +46,12 @@ class Mlp {
     for (std::size_t k = 1; k < layers_.size(); ++k)
       h = &layers_[k].forward(relus_[k - 1].forward(*h));
     switch (out_act_) {
-      case Activation::kRelu: return out_relu_.forward(*h);
-      case Activation::kTanh: return out_tanh_.forward(*h);
-      default: return *h;
+      case Activation::kRelu:
+        return out_relu_.forward(*h);
+      case Activation::kTanh:
+        return out_tanh_.forward(*h);
+      default:
+        return *h;
     }
   }
 

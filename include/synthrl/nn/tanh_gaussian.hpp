@@ -101,7 +101,9 @@ class TanhGaussian {
   const Mat<T>& log_std_grad() const { return dlog_std_; }
 
   /// softplus(z) = log(1 + e^z), computed without overflow.
-  static T softplus(T z) { return z > T(0) ? z + std::log1p(std::exp(-z)) : std::log1p(std::exp(z)); }
+  static T softplus(T z) {
+    return z > T(0) ? z + std::log1p(std::exp(-z)) : std::log1p(std::exp(z));
+  }
 
  private:
   bool clamp_ = true;

@@ -358,7 +358,9 @@ class Adam : public detail::AdamBase<T> {
   /// The same update, half of the parameters on each of two lanes (`lanes.run(f0, f1)`, e.g.
   /// detail::TwoLane); results identical to step().
   template <class Lanes>
-  void step(Lanes& lanes) { this->step_impl(detail::AdamRule::L2, lanes); }
+  void step(Lanes& lanes) {
+    this->step_impl(detail::AdamRule::L2, lanes);
+  }
 };
 
 /// AdamW with decoupled weight decay, torch (1.13) or transformers (4.12) flavour.

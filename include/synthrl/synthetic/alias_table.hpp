@@ -22,8 +22,8 @@ struct AliasEntry {
 
 /// Fills `out[0..V)` with the alias table of the distribution `p[0..V)` (non-negative, sum > 0;
 /// it is normalised here). Vose's stable construction in float64.
-inline void build_alias(const double* p, Index V, AliasEntry* out,
-                        std::vector<double>& scratch, std::vector<std::int32_t>& work) {
+inline void build_alias(const double* p, Index V, AliasEntry* out, std::vector<double>& scratch,
+                        std::vector<std::int32_t>& work) {
   double total = 0.0;
   for (Index j = 0; j < V; ++j) {
     if (!(p[j] >= 0.0))
@@ -39,8 +39,10 @@ inline void build_alias(const double* p, Index V, AliasEntry* out,
   const double scale = static_cast<double>(V) / total;
   for (Index j = 0; j < V; ++j) {
     scratch[static_cast<std::size_t>(j)] = p[j] * scale;
-    if (scratch[static_cast<std::size_t>(j)] < 1.0) small[ns++] = static_cast<std::int32_t>(j);
-    else large[nl++] = static_cast<std::int32_t>(j);
+    if (scratch[static_cast<std::size_t>(j)] < 1.0)
+      small[ns++] = static_cast<std::int32_t>(j);
+    else
+      large[nl++] = static_cast<std::int32_t>(j);
   }
   constexpr double k2p32 = 4294967296.0;
   auto set = [&](std::int32_t j, double prob, std::int32_t alias) {

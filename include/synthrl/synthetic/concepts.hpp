@@ -33,14 +33,14 @@ concept TokenSource = requires(G& g, const G& cg, Eigen::Ref<TokenMat> out, Inde
 };
 
 template <class G>
-concept TargetTokenSource =
-    requires(G& g, const G& cg, Eigen::Ref<TokenMat> x, Eigen::Ref<TokenMat> y, Index pos) {
-      { cg.states() } -> std::convertible_to<Index>;
-      { cg.target_states() } -> std::convertible_to<Index>;
-      { cg.length() } -> std::convertible_to<Index>;
-      g.next(x, y);
-      g.seek(pos);
-    };
+concept TargetTokenSource = requires(G& g, const G& cg, Eigen::Ref<TokenMat> x,
+                                     Eigen::Ref<TokenMat> y, Index pos) {
+  { cg.states() } -> std::convertible_to<Index>;
+  { cg.target_states() } -> std::convertible_to<Index>;
+  { cg.length() } -> std::convertible_to<Index>;
+  g.next(x, y);
+  g.seek(pos);
+};
 
 template <class G>
 concept TransitionSource = requires(G& g, const G& cg, std::span<std::int32_t> ids, Index pos) {

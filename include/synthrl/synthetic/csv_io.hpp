@@ -120,9 +120,8 @@ inline TokenData read_token_csv(const std::string& path, bool with_targets = fal
       throw DataError("read_token_csv: empty line " + std::to_string(lines) + " in '" + path + "'");
     if (L < 0) L = static_cast<Index>(ids.size());
     if (static_cast<Index>(ids.size()) != L)
-      throw DataError("read_token_csv: line " + std::to_string(lines) + " of '" + path +
-                      "' has " + std::to_string(ids.size()) + " ids (expected " +
-                      std::to_string(L) + ")");
+      throw DataError("read_token_csv: line " + std::to_string(lines) + " of '" + path + "' has " +
+                      std::to_string(ids.size()) + " ids (expected " + std::to_string(L) + ")");
     all.insert(all.end(), ids.begin(), ids.end());
   }
   if (lines == 0) throw DataError("read_token_csv: no sequences in '" + path + "'");
@@ -135,7 +134,8 @@ inline TokenData read_token_csv(const std::string& path, bool with_targets = fal
   if (with_targets) d.targets.resize(N, L);
   for (Index r = 0; r < lines; ++r) {
     const std::int32_t* src = all.data() + r * L;
-    auto dst = with_targets ? (r % 2 ? d.targets.row(r / 2) : d.tokens.row(r / 2)) : d.tokens.row(r);
+    auto dst =
+        with_targets ? (r % 2 ? d.targets.row(r / 2) : d.tokens.row(r / 2)) : d.tokens.row(r);
     for (Index c = 0; c < L; ++c) dst(c) = src[c];
   }
   return d;
@@ -144,7 +144,7 @@ inline TokenData read_token_csv(const std::string& path, bool with_targets = fal
 /// Transitions read from a CSV file.
 struct TransitionData {
   std::vector<std::int32_t> trajectory, step, states, actions, next_states;  ///< (N,)
-  std::vector<std::int32_t> target_states, target_actions;                  ///< (N,) or empty
+  std::vector<std::int32_t> target_states, target_actions;                   ///< (N,) or empty
 };
 
 /// Reads a transition CSV with its header (5 or 7 columns).
@@ -156,8 +156,10 @@ inline TransitionData read_transition_csv(const std::string& path) {
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::string base = "trajectory,step,state,action,next_state";
   Index cols = 0;
-  if (line == base) cols = 5;
-  else if (line == base + ",target_state,target_action") cols = 7;
+  if (line == base)
+    cols = 5;
+  else if (line == base + ",target_state,target_action")
+    cols = 7;
   else
     throw DataError("read_transition_csv: header of '" + path + "' (got '" + line +
                     "', expected '" + base + "[,target_state,target_action]')");

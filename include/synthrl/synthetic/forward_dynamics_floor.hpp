@@ -124,15 +124,16 @@ DynamicsFloor forward_dynamics_floor(const M& model, const Mat<float>& state_vec
       for (Index j = 0; j < S; ++j) {
         const double v = p[static_cast<std::size_t>(j)];
         if (!(v >= 0) || !std::isfinite(v))
-          fail<DataError>(kWhere, "P(" + std::to_string(j) + " | " + std::to_string(s) + ", " +
-                                      std::to_string(a) + ")",
-                          v, "finite and >= 0");
+          fail<DataError>(
+              kWhere,
+              "P(" + std::to_string(j) + " | " + std::to_string(s) + ", " + std::to_string(a) + ")",
+              v, "finite and >= 0");
         total += v;
       }
       // numpy's choice(p) tolerance, which the generator's rows pass (synthetic/mdp.hpp).
       if (!(std::abs(total - 1.0) <= 3.4526698300124393e-04))
-        fail<DataError>(kWhere, "row sum of P(. | " + std::to_string(s) + ", " +
-                                    std::to_string(a) + ")",
+        fail<DataError>(kWhere,
+                        "row sum of P(. | " + std::to_string(s) + ", " + std::to_string(a) + ")",
                         total, "1 +- sqrt(eps32)");
       for (double& v : p) v /= total;
       floor += w * detail::weighted_variance(phi, p);
@@ -168,7 +169,7 @@ inline DynamicsFloor empirical_forward_dynamics_floor(const Mat<float>& state_ve
   detail::check_ids(s2, S, kWhere, "next state");
   const Mat<double> phi = state_vectors.cast<double>();  // (S, dS)
   const Index dS = phi.cols();
-  Mat<double> mean = Mat<double>::Zero(S * A, dS);       // per-pair mean of phi(s')
+  Mat<double> mean = Mat<double>::Zero(S * A, dS);  // per-pair mean of phi(s')
   RowVec<double> all = RowVec<double>::Zero(dS);
   for (std::size_t i = 0; i < s.size(); ++i) {
     mean.row(Index{s[i]} * A + a[i]) += phi.row(s2[i]);

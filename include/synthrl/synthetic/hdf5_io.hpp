@@ -31,9 +31,12 @@ struct DataAttribute {
 namespace detail {
 inline void write_attributes(const h5::Group& root, const std::vector<DataAttribute>& attrs) {
   for (const auto& a : attrs) {
-    if (auto* i = std::get_if<std::int64_t>(&a.value)) root.write_attr(a.name, *i);
-    else if (auto* d = std::get_if<double>(&a.value)) root.write_attr(a.name, *d);
-    else root.write_attr(a.name, std::get<std::string>(a.value));
+    if (auto* i = std::get_if<std::int64_t>(&a.value))
+      root.write_attr(a.name, *i);
+    else if (auto* d = std::get_if<double>(&a.value))
+      root.write_attr(a.name, *d);
+    else
+      root.write_attr(a.name, std::get<std::string>(a.value));
   }
   root.write_attr("synthrl_version", std::string(kVersion));
 }
@@ -45,8 +48,7 @@ inline h5::Shape shape2(Index r, Index c) {
 /// Writes tokens (and targets, if non-empty) to `path` atomically. tokens, targets: (N, L)
 inline void write_token_hdf5(const std::string& path, const TokenMat& tokens,
                              const TokenMat& targets, const std::vector<DataAttribute>& attrs) {
-  if (targets.size() != 0)
-    check_same_shape("write_token_hdf5", "targets", targets, tokens);
+  if (targets.size() != 0) check_same_shape("write_token_hdf5", "targets", targets, tokens);
   auto f = h5::File::create(path);
   const h5::WriteOptions opt{4, 0};
   f.root().write("tokens", tokens.data(), detail::shape2(tokens.rows(), tokens.cols()), opt);
@@ -64,14 +66,14 @@ inline TokenData read_token_hdf5(const std::string& path) {
     const auto ds = f.root().dataset(name);
     const auto s = ds.shape();
     if (s.size() != 2)
-      throw DataError("read_token_hdf5: '" + std::string(name) + "' in '" + path +
-                      "' has rank " + std::to_string(s.size()) + " (expected 2)");
+      throw DataError("read_token_hdf5: '" + std::string(name) + "' in '" + path + "' has rank " +
+                      std::to_string(s.size()) + " (expected 2)");
     m.resize(static_cast<Index>(s[0]), static_cast<Index>(s[1]));
     ds.read_into(m.data(), static_cast<std::size_t>(m.size()));
     for (Index i = 0; i < m.size(); ++i)
       if (m.data()[i] < 0)
-        throw DataError("read_token_hdf5: negative id in '" + std::string(name) + "' of '" +
-                        path + "' (got " + std::to_string(m.data()[i]) + ", expected >= 0)");
+        throw DataError("read_token_hdf5: negative id in '" + std::string(name) + "' of '" + path +
+                        "' (got " + std::to_string(m.data()[i]) + ", expected >= 0)");
   };
   read("tokens", d.tokens);
   if (f.root().exists("targets")) {
@@ -83,12 +85,12 @@ inline TokenData read_token_hdf5(const std::string& path) {
 
 /// Transition arrays (and optional vectors) for `write_transition_hdf5`.
 struct TransitionArrays {
-  std::span<const std::int32_t> states, actions, next_states;      ///< (N,)
-  std::span<const std::int32_t> target_states, target_actions;     ///< (N,) or empty
-  const Mat<float>* observations = nullptr;       ///< (N, dS) or null
-  const Mat<float>* actions_vec = nullptr;        ///< (N, dA) or null
-  const Mat<float>* next_observations = nullptr;  ///< (N, dS) or null
-  const Mat<float>* targets = nullptr;            ///< (N, dS + dA) or null
+  std::span<const std::int32_t> states, actions, next_states;   ///< (N,)
+  std::span<const std::int32_t> target_states, target_actions;  ///< (N,) or empty
+  const Mat<float>* observations = nullptr;                     ///< (N, dS) or null
+  const Mat<float>* actions_vec = nullptr;                      ///< (N, dA) or null
+  const Mat<float>* next_observations = nullptr;                ///< (N, dS) or null
+  const Mat<float>* targets = nullptr;                          ///< (N, dS + dA) or null
 };
 
 /// Writes transitions to `path` atomically.
@@ -135,8 +137,8 @@ inline TransitionData read_transition_hdf5(const std::string& path) {
   read("actions", d.actions);
   read("next_states", d.next_states);
   if (d.actions.size() != d.states.size() || d.next_states.size() != d.states.size())
-    throw DataError("read_transition_hdf5: states/actions/next_states lengths differ in '" +
-                    path + "'");
+    throw DataError("read_transition_hdf5: states/actions/next_states lengths differ in '" + path +
+                    "'");
   if (f.root().exists("target_states")) {
     read("target_states", d.target_states);
     read("target_actions", d.target_actions);

@@ -21,9 +21,9 @@
 #include "synthrl/core/types.hpp"
 #include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
+#include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/softmax.hpp"
-#include "synthrl/synthetic/detail/threads.hpp"
 
 namespace synthrl {
 

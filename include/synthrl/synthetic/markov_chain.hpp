@@ -42,9 +42,9 @@
 #include "synthrl/core/types.hpp"
 #include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
+#include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/row_store.hpp"
 #include "synthrl/synthetic/softmax.hpp"
-#include "synthrl/synthetic/detail/threads.hpp"
 
 namespace synthrl {
 
@@ -74,7 +74,7 @@ struct MarkovChainConfig {
   Index batch = 256;         ///< B, sequences per iteration (a multiple of streams)
   Index streams = 8;         ///< W, reference worker processes (the data depend on it)
   std::size_t cache_bytes = std::size_t{1} << 30;  ///< row memory budget
-  int threads = 1;           ///< worker threads (output does not depend on it)
+  int threads = 1;  ///< worker threads (output does not depend on it)
 };
 
 namespace detail {
@@ -168,7 +168,8 @@ class MarkovChain {
     build_alias(p0_.data(), V, alias0_.data(), scratch, work);
     if constexpr (!Policy::kExact) {
       // Rejection sampling needs only each first-order context's seeded stream (48 B each).
-      if (use_rejection() && static_cast<double>(V) * sizeof(Pcg64) <= static_cast<double>(cfg_.cache_bytes)) {
+      if (use_rejection() &&
+          static_cast<double>(V) * sizeof(Pcg64) <= static_cast<double>(cfg_.cache_bytes)) {
         streams1_.reserve(static_cast<std::size_t>(V));
         for (std::int32_t c = 0; c < V; ++c) streams1_.push_back(row_stream(&c, 1));
       }
@@ -282,7 +283,8 @@ class MarkovChain {
     const AliasEntry* rows = rows_.get(x[0], 1, thread) - static_cast<Index>(x[0][0]) * cfg_.states;
     for (Index i = 1; i < L; ++i)
       for (Index g = 0; g < kGroup; ++g)
-        x[g][i] = alias_draw(rows + static_cast<Index>(x[g][i - 1]) * cfg_.states, V, rng[g].bits());
+        x[g][i] =
+            alias_draw(rows + static_cast<Index>(x[g][i - 1]) * cfg_.states, V, rng[g].bits());
   }
 
   /// The row stream of context ctx[0..k): default_rng([c + 1 + S0 ...]) before any draw.
@@ -334,10 +336,10 @@ class MarkovChain {
 
   MarkovChainConfig cfg_;
   RowStore<Entry, Builder> rows_;
-  std::vector<double> p0_, cdf0_;    // (V,)
-  std::vector<AliasEntry> alias0_;   // (V,)
-  std::vector<Pcg64> streams1_;      // (V,) fast rejection mode: seeded row streams, n = 1
-  TokenMat buffer_;                  // (B, L) current iteration for next()
+  std::vector<double> p0_, cdf0_;   // (V,)
+  std::vector<AliasEntry> alias0_;  // (V,)
+  std::vector<Pcg64> streams1_;     // (V,) fast rejection mode: seeded row streams, n = 1
+  TokenMat buffer_;                 // (B, L) current iteration for next()
   Index buffered_ = -1, position_ = 0;
 };
 

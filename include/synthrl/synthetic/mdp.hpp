@@ -32,10 +32,10 @@
 #include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/mt_prefix.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
+#include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/row_store.hpp"
 #include "synthrl/synthetic/softmax.hpp"
-#include "synthrl/synthetic/detail/threads.hpp"
 
 namespace synthrl {
 
@@ -56,7 +56,7 @@ struct MdpConfig {
   MdpStart start = MdpStart::fixed;
   std::uint64_t seed = 0;  ///< only the fast mode uses it (the exact seeds are fixed formulas)
   std::size_t cache_bytes = std::size_t{1} << 30;  ///< row memory budget
-  int threads = 1;                                  ///< output does not depend on it
+  int threads = 1;                                 ///< output does not depend on it
 };
 
 namespace detail {
@@ -72,8 +72,8 @@ inline void validate(const MdpConfig& c, const char* where) {
   require(c.length >= 1, where, "length", c.length, ">= 1");
   require(c.policy_temperature > 0, where, "policy_temperature", c.policy_temperature,
           "> 0 (inf for uniform)");
-  require(c.transition_temperature > 0, where, "transition_temperature",
-          c.transition_temperature, "> 0 (inf for uniform)");
+  require(c.transition_temperature > 0, where, "transition_temperature", c.transition_temperature,
+          "> 0 (inf for uniform)");
   require(c.threads >= 1, where, "threads", c.threads, ">= 1");
   // numpy seeds must fit in 32 bits.
   const double row_seed =
@@ -115,8 +115,8 @@ class SyntheticMdp {
   using Entry = std::conditional_t<Policy::kExact, double, AliasEntry>;
 
   struct Builder {
-    Index n;            // row length
-    Index mult_s = 1;   // seed = mult_s * (id / div) + mult_a * (id % div)
+    Index n;           // row length
+    Index mult_s = 1;  // seed = mult_s * (id / div) + mult_a * (id % div)
     Index mult_a = 0;
     Index div = 1;
     double tau;
@@ -129,8 +129,8 @@ class SyntheticMdp {
         std::vector<double> cdf(static_cast<std::size_t>(n)), p(cdf.size());
         detail::mdp_row_cdf(seed, n, tau, cdf.data(), "SyntheticMdp::row");
         for (Index j = 0; j < n; ++j)
-          p[static_cast<std::size_t>(j)] = cdf[static_cast<std::size_t>(j)] -
-                                           (j ? cdf[static_cast<std::size_t>(j - 1)] : 0.0);
+          p[static_cast<std::size_t>(j)] =
+              cdf[static_cast<std::size_t>(j)] - (j ? cdf[static_cast<std::size_t>(j - 1)] : 0.0);
         std::vector<double> scratch;
         std::vector<std::int32_t> work;
         build_alias(p.data(), n, row, scratch, work);
@@ -142,13 +142,15 @@ class SyntheticMdp {
   /// Validates the configuration and builds the rows that fit the memory budget.
   explicit SyntheticMdp(const MdpConfig& cfg)
       : cfg_((detail::validate(cfg, "SyntheticMdp::SyntheticMdp"), cfg)),
-        policy_(cfg.actions, cfg.states, 1, std::isinf(cfg.policy_temperature) ? 0 : cfg.cache_bytes / 8,
-                cfg.threads, Builder{cfg.actions, 1, 0, 1, cfg.policy_temperature}),
-        transition_(cfg.states, cfg.states * cfg.actions, 1,
-                    std::isinf(cfg.transition_temperature) ? 0 : cfg.cache_bytes - cfg.cache_bytes / 8,
-                    cfg.threads,
-                    Builder{cfg.states, detail::kRowSeedPerState, detail::kRowSeedPerAction,
-                            cfg.actions, cfg.transition_temperature}) {}
+        policy_(cfg.actions, cfg.states, 1,
+                std::isinf(cfg.policy_temperature) ? 0 : cfg.cache_bytes / 8, cfg.threads,
+                Builder{cfg.actions, 1, 0, 1, cfg.policy_temperature}),
+        transition_(
+            cfg.states, cfg.states * cfg.actions, 1,
+            std::isinf(cfg.transition_temperature) ? 0 : cfg.cache_bytes - cfg.cache_bytes / 8,
+            cfg.threads,
+            Builder{cfg.states, detail::kRowSeedPerState, detail::kRowSeedPerAction, cfg.actions,
+                    cfg.transition_temperature}) {}
 
   const MdpConfig& config() const { return cfg_; }
   Index state_count() const { return cfg_.states; }
@@ -204,15 +206,15 @@ class SyntheticMdp {
 
   /// pi(.|s) as float64 (from the float32 row). p: (A,)
   void policy_row(std::int32_t state, double* p) const {
-    row_probs(static_cast<std::uint32_t>(check_state(state)), cfg_.actions,
-              cfg_.policy_temperature, p);
+    row_probs(static_cast<std::uint32_t>(check_state(state)), cfg_.actions, cfg_.policy_temperature,
+              p);
   }
   /// P(.|s, a) as float64. p: (S,)
   void transition_row(std::int32_t state, std::int32_t action, double* p) const {
     require<OutOfRange>(action >= 0 && action < cfg_.actions, "SyntheticMdp::transition_row",
                         "action", action, "in [0, actions)");
     row_probs(static_cast<std::uint32_t>(detail::kRowSeedPerState * check_state(state) +
-                                        detail::kRowSeedPerAction * Index{action}),
+                                         detail::kRowSeedPerAction * Index{action}),
               cfg_.states, cfg_.transition_temperature, p);
   }
   /// Bytes held by cached rows.
@@ -238,7 +240,8 @@ class SyntheticMdp {
   }
 
   std::int32_t start_state(Index j) const {
-    np::RandomState rs(static_cast<std::uint32_t>(cfg_.start == MdpStart::fixed ? cfg_.trajectories : j));
+    np::RandomState rs(
+        static_cast<std::uint32_t>(cfg_.start == MdpStart::fixed ? cfg_.trajectories : j));
     return static_cast<std::int32_t>(rs.randint(cfg_.states));
   }
 
@@ -253,7 +256,8 @@ class SyntheticMdp {
       std::vector<double> u(seeds.size());
       for (Index t = 0; t < T; ++t) {
         seeds[static_cast<std::size_t>(t)] = static_cast<std::uint32_t>(42 + 1000 * j + 333 * t);
-        seeds[static_cast<std::size_t>(T + t)] = static_cast<std::uint32_t>(666 + 1000 * j + 333 * t);
+        seeds[static_cast<std::size_t>(T + t)] =
+            static_cast<std::uint32_t>(666 + 1000 * j + 333 * t);
       }
       if (!upi || !utr) detail::mt_first_doubles(seeds.data(), u.data(), 2 * T);
       np::RandomState rs(0);
@@ -303,8 +307,8 @@ class SyntheticMdp {
   }
 
   MdpConfig cfg_;
-  RowStore<Entry, Builder> policy_;      // (S rows, A)
-  RowStore<Entry, Builder> transition_;  // (S*A rows, S)
+  RowStore<Entry, Builder> policy_;                   // (S rows, A)
+  RowStore<Entry, Builder> transition_;               // (S*A rows, S)
   std::vector<std::int32_t> buf_s_, buf_a_, buf_s2_;  // (T,) trajectory for next()
   Index buffered_ = -1, position_ = 0;
 };

@@ -62,8 +62,8 @@ class RowStore {
       for (auto& c : caches_) {
         c.keys.reset(static_cast<std::int32_t*>(
             std::calloc(static_cast<std::size_t>(slots_ * (n + 1)), sizeof(std::int32_t))));
-        c.data.reset(static_cast<Entry*>(
-            std::calloc(static_cast<std::size_t>(slots_ * V), sizeof(Entry))));
+        c.data.reset(
+            static_cast<Entry*>(std::calloc(static_cast<std::size_t>(slots_ * V), sizeof(Entry))));
         if (!c.keys || !c.data)
           fail<InvalidArgument>("RowStore::RowStore", "row cache allocation (bytes)",
                                 slots_ * (V * static_cast<Index>(sizeof(Entry)) + 4 * (n + 1)),
@@ -77,8 +77,7 @@ class RowStore {
     if (dense_) return data_.data() + dense_index(ctx, k) * V_;
     Cache& c = caches_[static_cast<std::size_t>(thread)];
     std::uint64_t h = 0xCBF29CE484222325ULL ^ static_cast<std::uint64_t>(k);
-    for (Index i = 0; i < k; ++i)
-      h = (h ^ static_cast<std::uint32_t>(ctx[i])) * 0x100000001B3ULL;
+    for (Index i = 0; i < k; ++i) h = (h ^ static_cast<std::uint32_t>(ctx[i])) * 0x100000001B3ULL;
     h ^= h >> 29;
     const Index slot = static_cast<Index>(h % static_cast<std::uint64_t>(slots_));
     std::int32_t* key = c.keys.get() + slot * (n_ + 1);

@@ -10,8 +10,8 @@
 ///                      these unseeded; synthrl seeds them.) Fast mode: Rng streams instead.
 ///   IdentityTransitions : target of (s, a) = (s, a), i.e. the vector concat(S_vec[s], A_vec[a])
 ///   MappingTransitions  : target of (s, a) = (s2, a2) = divmod(m[s A + a], A) with
-///                      m = RandomState(map_seed).permutation(S A): a fixed one-to-one map of pairs,
-///                      target vector concat(S_vec[s2], A_vec[a2])
+///                      m = RandomState(map_seed).permutation(S A): a fixed one-to-one map of
+///                      pairs, target vector concat(S_vec[s2], A_vec[a2])
 
 #include <cstdint>
 #include <span>
@@ -145,8 +145,8 @@ class IidTransitions {
 
   /// The next s.size() transitions (wrapping around). s, a, s2: (n,)
   void next(std::span<std::int32_t> s, std::span<std::int32_t> a, std::span<std::int32_t> s2) {
-    require(a.size() == s.size() && s2.size() == s.size(), "IidTransitions::next",
-            "buffer sizes", a.size(), s.size());
+    require(a.size() == s.size() && s2.size() == s.size(), "IidTransitions::next", "buffer sizes",
+            a.size(), s.size());
     for (std::size_t i = 0; i < s.size(); ++i) {
       const auto k = static_cast<std::size_t>(position_++ % cfg_.count);
       s[i] = s_[k];

@@ -99,7 +99,8 @@ class Gpt2Bpe {
       const std::vector<std::string_view> pieces = gpt2_pretokenize(chunk);
       std::size_t used = 0;
       for (const std::string_view piece : pieces) {
-        const std::size_t end = static_cast<std::size_t>(piece.data() - chunk.data()) + piece.size();
+        const std::size_t end =
+            static_cast<std::size_t>(piece.data() - chunk.data()) + piece.size();
         if (!last && end + 8 > chunk.size()) break;
         append_piece(piece, out);
         used = end;
@@ -119,10 +120,13 @@ class Gpt2Bpe {
   std::string decode(std::span<const std::int32_t> ids) const {
     std::string out;
     for (const std::int32_t id : ids) {
-      if (id < 0 || static_cast<std::size_t>(id) >= state_.size() || state_[static_cast<std::size_t>(id)] == kMissing)
-        fail<OutOfRange>("Gpt2Bpe::decode", "token id", id, "an id of the vocabulary (< " + std::to_string(vocab_size()) + ")");
+      if (id < 0 || static_cast<std::size_t>(id) >= state_.size() ||
+          state_[static_cast<std::size_t>(id)] == kMissing)
+        fail<OutOfRange>("Gpt2Bpe::decode", "token id", id,
+                         "an id of the vocabulary (< " + std::to_string(vocab_size()) + ")");
       if (state_[static_cast<std::size_t>(id)] == kUnmappable)
-        fail<DataError>("Gpt2Bpe::decode", "token " + std::to_string(id) + " ('" + bytes_[static_cast<std::size_t>(id)] +
+        fail<DataError>("Gpt2Bpe::decode", "token " + std::to_string(id) + " ('" +
+                                               bytes_[static_cast<std::size_t>(id)] +
                                                "') is not spelt in GPT-2's byte alphabet");
       out += bytes_[static_cast<std::size_t>(id)];
     }
@@ -157,7 +161,8 @@ class Gpt2Bpe {
   std::size_t tokens_ = 0, merges_ = 0;
 
   static std::uint64_t pair_key(std::int32_t a, std::int32_t b) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
+           static_cast<std::uint32_t>(b);
   }
 
   static std::string read_file(const std::string& path) {
@@ -194,7 +199,8 @@ class Gpt2Bpe {
     for (const auto& [key, id64] : entries) {
       const auto id = static_cast<std::size_t>(id64);
       if (key_of[id])
-        fail<DataError>(kWhere, "'" + name + "': id " + std::to_string(id) + " of token \"" + key + "\"",
+        fail<DataError>(kWhere,
+                        "'" + name + "': id " + std::to_string(id) + " of token \"" + key + "\"",
                         "also the id of \"" + *key_of[id] + "\"", "one token per id");
       key_of[id] = &key;
       if (unspell(key, raw)) {
@@ -208,12 +214,13 @@ class Gpt2Bpe {
     }
     tokens_ = entries.size();
     for (unsigned b = 0; b < 256; ++b) {
-      const auto it = by_bytes_.find(std::string(1, static_cast<char>(static_cast<unsigned char>(b))));
+      const auto it =
+          by_bytes_.find(std::string(1, static_cast<char>(static_cast<unsigned char>(b))));
       if (it == by_bytes_.end()) {
         std::string spelt;
         utf8_append(spelt, gpt2_byte_to_unicode()[b]);
-        fail<DataError>(kWhere, "'" + name + "' has no token for byte " + std::to_string(b), "nothing",
-                        "the token \"" + spelt + "\"");
+        fail<DataError>(kWhere, "'" + name + "' has no token for byte " + std::to_string(b),
+                        "nothing", "the token \"" + spelt + "\"");
       }
       byte_id_[b] = it->second;
     }
@@ -239,7 +246,8 @@ class Gpt2Bpe {
       const std::size_t sp = line.find(' ');
       if (line.empty() || sp == std::string_view::npos || sp == 0 || sp + 1 == line.size() ||
           line.find(' ', sp + 1) != std::string_view::npos)
-        fail<DataError>(kWhere, where, "\"" + std::string(line) + "\"", "two tokens separated by one space");
+        fail<DataError>(kWhere, where, "\"" + std::string(line) + "\"",
+                        "two tokens separated by one space");
       if (!unspell(line.substr(0, sp), a) || !unspell(line.substr(sp + 1), b))
         fail<DataError>(kWhere, where + ": a piece is not spelt in GPT-2's byte alphabet",
                         "\"" + std::string(line) + "\"", "characters of bytes_to_unicode");

@@ -31,8 +31,9 @@ enum class CharClass : unsigned char { kLetter, kNumber, kSpace, kOther };
 namespace detail {
 template <std::size_t N>
 bool in_ranges(const CodeRange (&table)[N], char32_t cp) {
-  const auto it = std::upper_bound(std::begin(table), std::end(table), static_cast<std::uint32_t>(cp),
-                                   [](std::uint32_t v, const CodeRange& r) { return v < r.lo; });
+  const auto it =
+      std::upper_bound(std::begin(table), std::end(table), static_cast<std::uint32_t>(cp),
+                       [](std::uint32_t v, const CodeRange& r) { return v < r.lo; });
   return it != std::begin(table) && static_cast<std::uint32_t>(cp) <= std::prev(it)->hi;
 }
 }  // namespace detail
@@ -54,9 +55,9 @@ inline CharClass char_class(char32_t cp) {
 /// Splits `text` into GPT-2 pre-tokens (views into `text`; see the file header).
 inline std::vector<std::string_view> gpt2_pretokenize(std::string_view text) {
   // Decode once: start offsets and classes of the code points, plus the end offset.
-  std::vector<std::size_t> off;      // (n + 1)
-  std::vector<CharClass> cls;        // (n)
-  std::vector<char32_t> cps;         // (n)
+  std::vector<std::size_t> off;  // (n + 1)
+  std::vector<CharClass> cls;    // (n)
+  std::vector<char32_t> cps;     // (n)
   for (std::size_t i = 0; i < text.size();) {
     const Utf8Char c = utf8_decode_at(text, i);
     off.push_back(i);
@@ -76,12 +77,16 @@ inline std::vector<std::string_view> gpt2_pretokenize(std::string_view text) {
     std::size_t j = i;
     if (cps[i] == U'\'' && i + 1 < n) {
       const char32_t a = cps[i + 1], b = i + 2 < n ? cps[i + 2] : 0;
-      if (a == U's' || a == U't' || a == U'm' || a == U'd') j = i + 2;
-      else if ((a == U'r' || a == U'v') && b == U'e') j = i + 3;
-      else if (a == U'l' && b == U'l') j = i + 3;
+      if (a == U's' || a == U't' || a == U'm' || a == U'd')
+        j = i + 2;
+      else if ((a == U'r' || a == U'v') && b == U'e')
+        j = i + 3;
+      else if (a == U'l' && b == U'l')
+        j = i + 3;
     }
     if (j == i) {
-      const std::size_t s = (cps[i] == U' ' && i + 1 < n && cls[i + 1] != CharClass::kSpace) ? i + 1 : i;
+      const std::size_t s =
+          (cps[i] == U' ' && i + 1 < n && cls[i + 1] != CharClass::kSpace) ? i + 1 : i;
       if (cls[s] != CharClass::kSpace) {
         j = run_end(s, cls[s]);  // cases 2-4
       } else {

@@ -35,7 +35,9 @@ inline Utf8Char utf8_decode_at(std::string_view s, std::size_t i) {
   if (b0 >= 0xE0 && b0 <= 0xEF) {
     const unsigned lo = b0 == 0xE0 ? 0xA0 : 0x80, hi = b0 == 0xED ? 0x9F : 0xBF;
     if (!cont(1, lo, hi) || !cont(2)) return bad;
-    return {static_cast<char32_t>(((b0 & 0x0Fu) << 12) | ((at(i + 1) & 0x3Fu) << 6) | (at(i + 2) & 0x3Fu)), 3};
+    return {static_cast<char32_t>(((b0 & 0x0Fu) << 12) | ((at(i + 1) & 0x3Fu) << 6) |
+                                  (at(i + 2) & 0x3Fu)),
+            3};
   }
   if (b0 >= 0xF0 && b0 <= 0xF4) {
     const unsigned lo = b0 == 0xF0 ? 0x90 : 0x80, hi = b0 == 0xF4 ? 0x8F : 0xBF;
@@ -49,7 +51,9 @@ inline Utf8Char utf8_decode_at(std::string_view s, std::size_t i) {
 
 /// Appends the UTF-8 form of `cp` (< 0x110000, not a surrogate) to `out`.
 inline void utf8_append(std::string& out, char32_t cp) {
-  const auto put = [&](std::uint32_t v) { out.push_back(static_cast<char>(static_cast<unsigned char>(v))); };
+  const auto put = [&](std::uint32_t v) {
+    out.push_back(static_cast<char>(static_cast<unsigned char>(v)));
+  };
   const std::uint32_t c = cp;
   if (c < 0x80) {
     put(c);

@@ -140,8 +140,8 @@ class CqlActor {
               Mat<T>& rep_mean, Mat<T>& rep_log_std, TanhGaussian<T>& tg, Mat<T>& action,
               Vec<T>& logp) const {
     const Index N = mean.rows();
-    require(N > 0 && eps.rows() % N == 0 && eps.cols() == act_dim_,
-            "CqlActor::sample_repeat", "eps shape", shape_str(eps.rows(), eps.cols()),
+    require(N > 0 && eps.rows() % N == 0 && eps.cols() == act_dim_, "CqlActor::sample_repeat",
+            "eps shape", shape_str(eps.rows(), eps.cols()),
             "(K*" + std::to_string(N) + ", " + std::to_string(act_dim_) + ")");
     const Index K = eps.rows() / N;
     rep_mean.resize(K * N, act_dim_);
@@ -161,8 +161,8 @@ class CqlActor {
   Mat<T> rep_mean_, rep_log_std_;              // (K*N, A)
   Mat<T> dy_;                                  // (N, 2A)
   TanhGaussian<T> tg_, tg_nograd_;
-  mutable Mat<T> pred_;                        // (N, 2A)
-  mutable Mat<T> work_[2];                     // predict() scratch
+  mutable Mat<T> pred_;     // (N, 2A)
+  mutable Mat<T> work_[2];  // predict() scratch
 };
 
 }  // namespace synthrl

@@ -20,25 +20,25 @@ namespace synthrl {
 
 /// Every number of a CQL run. `validate()` is called by every constructor that takes one.
 struct CqlConfig {
-  Index obs_dim = 0;                        ///< set from the dataset / environment
-  Index act_dim = 0;                        ///< set from the dataset / environment
+  Index obs_dim = 0;  ///< set from the dataset / environment
+  Index act_dim = 0;  ///< set from the dataset / environment
   std::vector<Index> critic_hidden{256, 256};
   std::vector<Index> actor_hidden{256, 256};
   Index batch = 256;
-  Index cql_n_actions = 3;                  ///< n random, n pi(s), n pi(s') actions per state
+  Index cql_n_actions = 3;  ///< n random, n pi(s), n pi(s') actions per state
   double min_q_weight = 5.0;
   double cql_temp = 1.0;
-  bool importance_sampling = true;          ///< CQL(H) with importance-sampled logsumexp
+  bool importance_sampling = true;  ///< CQL(H) with importance-sampled logsumexp
   double discount = 0.99;
   double soft_target_tau = 5e-3;
   double policy_lr = 3e-4;
   double qf_lr = 3e-4;
-  double alpha_lr = 3e-4;                   ///< the reference uses policy_lr for alpha
+  double alpha_lr = 3e-4;  ///< the reference uses policy_lr for alpha
   bool automatic_entropy = true;
   double target_entropy = std::numeric_limits<double>::quiet_NaN();  ///< NaN -> -act_dim
-  double fixed_alpha = 1.0;                 ///< alpha when automatic_entropy is off
-  bool backup_entropy = false;              ///< subtract alpha log pi(a'|s') in the target
-  double action_clip = 0.999;               ///< dataset actions clipped to +-action_clip
+  double fixed_alpha = 1.0;     ///< alpha when automatic_entropy is off
+  bool backup_entropy = false;  ///< subtract alpha log pi(a'|s') in the target
+  double action_clip = 0.999;   ///< dataset actions clipped to +-action_clip
   double reward_scale = 1.0, reward_bias = 0.0;
   bool safe_q = true;  ///< clamp the target at q_max = max(r_max, 0) / (1 - discount) (needs
                        ///< discount < 1 when r_max > 0; CqlTrainer refuses otherwise)
@@ -47,7 +47,7 @@ struct CqlConfig {
   std::int64_t eval_every = 5000;
   Index eval_episodes = 10;
   std::uint64_t seed = 0;
-  int threads = 2;                          ///< 1 or 2 lanes (the two critics run in parallel)
+  int threads = 2;  ///< 1 or 2 lanes (the two critics run in parallel)
 
   double effective_target_entropy() const {
     return std::isnan(target_entropy) ? -static_cast<double>(act_dim) : target_entropy;
@@ -62,20 +62,19 @@ struct CqlConfig {
     for (Index h : actor_hidden) require(h >= 1, where, "actor hidden size", h, ">= 1");
     require(batch >= 1, where, "batch", batch, ">= 1");
     require(cql_n_actions >= 1, where, "cql_n_actions", cql_n_actions, ">= 1");
-    require(min_q_weight >= 0 && std::isfinite(min_q_weight), where, "min_q_weight",
-            min_q_weight, ">= 0 and finite");
+    require(min_q_weight >= 0 && std::isfinite(min_q_weight), where, "min_q_weight", min_q_weight,
+            ">= 0 and finite");
     check_positive(where, "cql_temp", cql_temp);
     require(discount >= 0 && discount <= 1, where, "discount", discount, "in [0, 1]");
-    require(soft_target_tau > 0 && soft_target_tau <= 1, where, "soft_target_tau",
-            soft_target_tau, "in (0, 1]");
+    require(soft_target_tau > 0 && soft_target_tau <= 1, where, "soft_target_tau", soft_target_tau,
+            "in (0, 1]");
     check_positive(where, "policy_lr", policy_lr);
     check_positive(where, "qf_lr", qf_lr);
     check_positive(where, "alpha_lr", alpha_lr);
-    require(std::isfinite(effective_target_entropy()), where, "target_entropy",
-            target_entropy, "finite (or NaN for -act_dim)");
+    require(std::isfinite(effective_target_entropy()), where, "target_entropy", target_entropy,
+            "finite (or NaN for -act_dim)");
     check_positive(where, "fixed_alpha", fixed_alpha);
-    require(action_clip > 0 && action_clip <= 1, where, "action_clip", action_clip,
-            "in (0, 1]");
+    require(action_clip > 0 && action_clip <= 1, where, "action_clip", action_clip, "in (0, 1]");
     require(updates >= 0, where, "updates", updates, ">= 0");
     require(eval_every >= 1, where, "eval_every", eval_every, ">= 1");
     require(eval_episodes >= 0, where, "eval_episodes", eval_episodes, ">= 0");

@@ -101,7 +101,9 @@ template <std::floating_point T>
 struct LogAlpha {
   RowVec<T> value = RowVec<T>::Zero(1), grad = RowVec<T>::Zero(1);
   template <class F>
-  void visit_params(F&& f) { f("log_alpha", value, grad); }
+  void visit_params(F&& f) {
+    f("log_alpha", value, grad);
+  }
 };
 
 /// Networks, optimisers and the update of SAC+CQL.
@@ -148,11 +150,7 @@ class CqlLearner {
   const Target& target_rule() const { return target_rule_; }
   Reg& regulariser() { return reg_; }
   /// Safe-Q bound (+inf: off); only for target rules that have one.
-  void set_q_max(double q_max)
-    requires BoundedTargetRule<Target>
-  {
-    target_rule_.q_max = q_max;
-  }
+  void set_q_max(double q_max) requires BoundedTargetRule<Target> { target_rule_.q_max = q_max; }
 
   /// Targets <- critics (after pre-training or loading critics).
   void hard_update_targets() {
@@ -173,12 +171,13 @@ class CqlLearner {
     CqlStats st = critic_pass(batch, noise);
     if (!st.finite())
       fail<NumericalError>("CqlLearner::update",
-                           "non-finite loss (alpha " + std::to_string(st.alpha_loss) +
-                               ", policy " + std::to_string(st.policy_loss) + ", Q " +
+                           "non-finite loss (alpha " + std::to_string(st.alpha_loss) + ", policy " +
+                               std::to_string(st.policy_loss) + ", Q " +
                                std::to_string(st.qf1_loss + st.qf2_loss + st.cql1 + st.cql2) +
                                "); parameters left unchanged");
     const detail::EigenSingleThread single;
-    help_.run(lanes_, [&](auto& side) { actor_backward(&side); }, [](auto&) {});
+    help_.run(
+        lanes_, [&](auto& side) { actor_backward(&side); }, [](auto&) {});
     // The actor and alpha steps are the shorter task: that lane then takes half of the Q step
     // and one soft target update.
     help_.run(
@@ -239,7 +238,7 @@ class CqlLearner {
     const Index B = cfg_.batch, S = cfg_.obs_dim, A = cfg_.act_dim, n = cfg_.cql_n_actions;
     check_inputs(b, nz);
     const detail::EigenSingleThread single;  // the lanes are the parallelism
-    const Index nb = 3 * n;           // OOD blocks
+    const Index nb = 3 * n;                  // OOD blocks
     const Index grad_rows = (1 + nb) * B;
     const Index R = grad_rows + B;
     CqlStats st;
@@ -291,7 +290,8 @@ class CqlLearner {
     Xt_.leftCols(S) = b.next_obs;
     Xt_.rightCols(A) = next_act_;
     log_density_.resize(nb * B);
-    log_density_.head(n * B).setConstant(static_cast<T>(-static_cast<double>(A) * std::numbers::ln2));
+    log_density_.head(n * B).setConstant(
+        static_cast<T>(-static_cast<double>(A) * std::numbers::ln2));
     log_density_.segment(n * B, n * B) = nxt_logp_;
     log_density_.segment(2 * n * B, n * B) = cur_logp_;
 
@@ -302,7 +302,8 @@ class CqlLearner {
       critic_[i].zero_grad();
       critic_[i].forward(X_, &side);
     };
-    help_.run(lanes_, [&](auto& side) { fwd(0, side); }, [&](auto& side) { fwd(1, side); });
+    help_.run(
+        lanes_, [&](auto& side) { fwd(0, side); }, [&](auto& side) { fwd(1, side); });
 
     // Target and policy-loss selection (main thread, O(B)).
     const Mat<T>& q1 = critic_[0].net().output();
@@ -345,7 +346,8 @@ class CqlLearner {
       for (Index r = 0; r < B; ++r) dq(grad_rows + r, 0) = -sel_[i](r) * inv_b;
       critic_[i].backward(dq, grad_rows, grad_rows, &side);
     };
-    help_.run(lanes_, [&](auto& side) { bwd(0, side); }, [&](auto& side) { bwd(1, side); });
+    help_.run(
+        lanes_, [&](auto& side) { bwd(0, side); }, [&](auto& side) { bwd(1, side); });
     st.qf1_loss = td_loss_[0];
     st.qf2_loss = td_loss_[1];
     st.cql1 = cql_loss_[0];
@@ -425,16 +427,16 @@ class CqlLearner {
   Vec<T> next_logp_, nxt_logp_, cur_logp_;
   typename CqlActor<T>::Detached next_pass_;     // the actor at s' (second lane)
   typename CqlActor<T>::Sampling next_draw_[2];  // its samples: a' (B), the CQL actions (nB)
-  Mat<T> X_;                             // (R, S + A)
-  Mat<T> Xt_;                            // (B, S + A)
-  Vec<T> log_density_;                   // (3n B)
-  Mat<T> tq_[2];                         // (B, 1) target Q
-  Vec<T> y_, td_, sel_[2];               // (B)
-  Mat<T> dq_[2];                         // (R, 1)
+  Mat<T> X_;                                     // (R, S + A)
+  Mat<T> Xt_;                                    // (B, S + A)
+  Vec<T> log_density_;                           // (3n B)
+  Mat<T> tq_[2];                                 // (B, 1) target Q
+  Vec<T> y_, td_, sel_[2];                       // (B)
+  Mat<T> dq_[2];                                 // (R, 1)
   double td_loss_[2] = {0, 0}, cql_loss_[2] = {0, 0};
-  Mat<T> da_;                            // (B, A)
-  Vec<T> dlogp_;                         // (B)
-  T alpha_ = 0;                          // alpha of the current update
+  Mat<T> da_;     // (B, A)
+  Vec<T> dlogp_;  // (B)
+  T alpha_ = 0;   // alpha of the current update
 };
 
 }  // namespace synthrl

@@ -45,19 +45,18 @@ namespace synthrl {
 /// out-of-distribution blocks after it; log_density (3n*B) of the OOD rows.
 template <class T>
 struct CqlRegInput {
-  const Mat<T>* q = nullptr;          // (R, 1), R >= (1 + 3n) B
+  const Mat<T>* q = nullptr;            // (R, 1), R >= (1 + 3n) B
   const Vec<T>* log_density = nullptr;  // (3n B)
   Index batch = 0;
-  Index blocks = 0;                   // 3n
+  Index blocks = 0;  // 3n
 };
 
 /// A conservative regulariser: returns the loss and writes dL/dq into dq rows [0, (1+3n)B)
 /// (it must *add* to the data rows, which already hold the TD gradient, and *write* the OOD rows).
 template <class R, class T>
-concept ConservativeRegulariser =
-    requires(R& r, const CqlRegInput<T>& in, Mat<T>& dq) {
-      { r(in, dq) } -> std::convertible_to<T>;
-    };
+concept ConservativeRegulariser = requires(R& r, const CqlRegInput<T>& in, Mat<T>& dq) {
+  { r(in, dq) } -> std::convertible_to<T>;
+};
 
 /// CQL(H) (see the file comment).
 struct CqlH {
@@ -118,7 +117,9 @@ R regulariser_from(double weight, double temperature, bool importance_sampling) 
 
 /// A target rule transforms y = min(Q1', Q2')(s', a') in place.
 template <class P, class T>
-concept TargetRule = requires(const P& p, Vec<T>& y) { p.apply(y); };
+concept TargetRule = requires(const P& p, Vec<T>& y) {
+  p.apply(y);
+};
 
 /// No change to the bootstrapped target.
 struct PlainTarget {

@@ -40,14 +40,14 @@ namespace synthrl {
 
 /// Options of run_cql beyond CqlConfig.
 struct CqlRunOptions {
-  std::string env_name;                 ///< for normalised scores and config.json
-  std::string dataset;                  ///< recorded in config.json
+  std::string env_name;  ///< for normalised scores and config.json
+  std::string dataset;   ///< recorded in config.json
   bool resume = false;
-  std::string init_checkpoint;          ///< empty: fresh critics
-  bool init_keep_optimizer = false;     ///< also load the Q optimiser moments from init
-  double data_fraction = 1.0;           ///< fraction of the dataset's episodes in `data`, (0, 1]
+  std::string init_checkpoint;       ///< empty: fresh critics
+  bool init_keep_optimizer = false;  ///< also load the Q optimiser moments from init
+  double data_fraction = 1.0;        ///< fraction of the dataset's episodes in `data`, (0, 1]
   FractionMode fraction_mode = FractionMode::First;  ///< how those episodes were picked
-  std::int64_t episodes = 0;            ///< episodes in `data` (recorded; 0 = not given)
+  std::int64_t episodes = 0;  ///< episodes in `data` (recorded; 0 = not given)
   /// Called after every evaluation (update, normalised score); for progress output.
   std::function<void(std::int64_t, double)> on_eval;
 };
@@ -58,8 +58,10 @@ template <class Trainer>
 void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const std::string& config,
                          const std::vector<std::pair<std::string, std::string>>& attrs = {}) {
   CheckpointWriter w(path.string());
-  tr.learner().visit_modules([&](std::string_view name, auto& m) { w.add_module(std::string(name), m); });
-  tr.learner().visit_optimizers([&](std::string_view name, auto& o) { w.add_optimizer(std::string(name), o); });
+  tr.learner().visit_modules(
+      [&](std::string_view name, auto& m) { w.add_module(std::string(name), m); });
+  tr.learner().visit_optimizers(
+      [&](std::string_view name, auto& o) { w.add_optimizer(std::string(name), o); });
   w.add_rng("rng", tr.rng());
   w.set_counter("update", tr.updates());
   w.set_attr("config", config);
@@ -68,12 +70,13 @@ void save_cql_checkpoint(Trainer& tr, const std::filesystem::path& path, const s
   w.commit();
 }
 
-
 /// Resuming must train on the same data: InvalidArgument when the checkpoint at `path` records a
 /// different fraction or mode (checkpoints without the attributes used all the data, "first").
-inline void check_cql_resume_fraction(const std::filesystem::path& path, double fraction, FractionMode mode) {
+inline void check_cql_resume_fraction(const std::filesystem::path& path, double fraction,
+                                      FractionMode mode) {
   CheckpointReader r(path.string());
-  const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
+  const std::string f =
+      r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
   const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
   if (f != shortest_decimal(fraction) || m != fraction_mode_name(mode))
     fail<InvalidArgument>("run_cql", "data fraction on resume",
@@ -85,8 +88,10 @@ inline void check_cql_resume_fraction(const std::filesystem::path& path, double 
 template <class Trainer>
 void load_cql_checkpoint(Trainer& tr, const std::filesystem::path& path) {
   CheckpointReader r(path.string());
-  tr.learner().visit_modules([&](std::string_view name, auto& m) { r.load_module(std::string(name), m); });
-  tr.learner().visit_optimizers([&](std::string_view name, auto& o) { r.load_optimizer(std::string(name), o); });
+  tr.learner().visit_modules(
+      [&](std::string_view name, auto& m) { r.load_module(std::string(name), m); });
+  tr.learner().visit_optimizers(
+      [&](std::string_view name, auto& o) { r.load_optimizer(std::string(name), o); });
   r.load_rng("rng", tr.rng());
   tr.set_updates(r.counter("update", 0, kMaxCheckpointUpdates));
 }
@@ -98,13 +103,15 @@ void load_pretrained_critics(Learner& L, const std::filesystem::path& path, bool
   for (const char* name : {"qf1", "qf2"})
     if (!r.has(name))
       fail<DataError>("load_pretrained_critics", std::string("no critic '") + name + "' in '" +
-                                                     path.string() + "' (not a CQL pre-training checkpoint)");
+                                                     path.string() +
+                                                     "' (not a CQL pre-training checkpoint)");
   r.load_module("qf1", L.critic(0));
   r.load_module("qf2", L.critic(1));
   L.hard_update_targets();
   if (keep_optimizer) {
     if (!r.has("qf_opt"))
-      fail<DataError>("load_pretrained_critics", "no optimiser 'qf_opt' in '" + path.string() + "'");
+      fail<DataError>("load_pretrained_critics",
+                      "no optimiser 'qf_opt' in '" + path.string() + "'");
     r.load_optimizer("qf_opt", L.q_optimizer());
   }
 }
@@ -180,9 +187,8 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
     ++n_acc;
     if (tr.updates() % cfg.eval_every == 0 || tr.updates() == cfg.updates) {
       const std::int64_t eval_index = (tr.updates() - 1) / cfg.eval_every;
-      const double ret = cfg.eval_episodes > 0
-                             ? tr.evaluate(env, cfg.eval_episodes, eval_index)
-                             : std::nan("");
+      const double ret =
+          cfg.eval_episodes > 0 ? tr.evaluate(env, cfg.eval_episodes, eval_index) : std::nan("");
       const double score = ref ? normalized_score(ret, *ref) : ret;
       ProgressRow row;
       row.update = tr.updates();
@@ -202,8 +208,11 @@ JsonObject run_cql(const CqlConfig& cfg, const CqlData<T>& data, E& env, RunDir&
     }
   }
   JsonObject extra;
-  extra.set("algorithm", "cql").set("env", opt.env_name).set("seed", cfg.seed)
-      .raw("data_fraction", shortest_decimal(opt.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
+  extra.set("algorithm", "cql")
+      .set("env", opt.env_name)
+      .set("seed", cfg.seed)
+      .raw("data_fraction", shortest_decimal(opt.data_fraction))
+      .set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(tr.updates(), seconds(), extra);
   JsonObject out = extra;
   out.set("final", run.final_of("normalized_score"))

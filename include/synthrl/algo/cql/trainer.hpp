@@ -98,7 +98,8 @@ CqlData<T> make_cql_data(const Dataset& d, const Vec<double>& low, const Vec<dou
       u = u < -c ? -c : (u > c ? c : u);
       out.act(k, j) = static_cast<T>(u);
     }
-    out.rew(k) = static_cast<T>(static_cast<double>(tr.reward(k)) * cfg.reward_scale + cfg.reward_bias);
+    out.rew(k) =
+        static_cast<T>(static_cast<double>(tr.reward(k)) * cfg.reward_scale + cfg.reward_bias);
     out.done(k) = tr.done(k) ? T(1) : T(0);
   }
   return out;
@@ -114,12 +115,13 @@ class CqlTrainer {
 
   /// A temporary would be gone before the first step: keep the data in a variable.
   CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data) = delete;
-  CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data, Reg regulariser, Target target_rule = {}) =
-      delete;
+  CqlTrainer(const CqlConfig& cfg, CqlData<T>&& data, Reg regulariser,
+             Target target_rule = {}) = delete;
   /// Borrows `data` (it must outlive the trainer). Validates dims and sizes buffers.
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data)
       : CqlTrainer(cfg, data,
-                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling)) {}
+                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling)) {
+  }
   /// The same with the user's regulariser and target rule (a rule with a bound gets Safe Q's
   /// q_max when cfg.safe_q is on, as above).
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data, Reg regulariser, Target target_rule = {})
@@ -153,7 +155,8 @@ class CqlTrainer {
     try {
       st = learner_.update(batch_, noise_);
     } catch (const NumericalError& e) {
-      fail<NumericalError>("CqlTrainer::step", "update " + std::to_string(updates_ + 1) + ": " + e.what());
+      fail<NumericalError>("CqlTrainer::step",
+                           "update " + std::to_string(updates_ + 1) + ": " + e.what());
     }
     ++updates_;
     return st;
@@ -173,9 +176,10 @@ class CqlTrainer {
     Vec<double> a(cfg_.act_dim);
     double total = 0;
     for (Index k = 0; k < episodes; ++k) {
-      const std::uint64_t seed = episode_seed(cfg_.seed ^ kEvalTag,
-          static_cast<std::uint64_t>(eval_index) * static_cast<std::uint64_t>(episodes) +
-              static_cast<std::uint64_t>(k));
+      const std::uint64_t seed =
+          episode_seed(cfg_.seed ^ kEvalTag, static_cast<std::uint64_t>(eval_index) *
+                                                     static_cast<std::uint64_t>(episodes) +
+                                                 static_cast<std::uint64_t>(k));
       Vec<double> o = env.reset(seed);
       double ret = 0;
       for (;;) {
@@ -200,18 +204,20 @@ class CqlTrainer {
   void set_updates(std::int64_t u) { updates_ = u; }
   /// The clamp of the bootstrapped target (+inf: none, also for rules without a bound).
   double q_max() const {
-    if constexpr (BoundedTargetRule<Target>) return learner_.target_rule().q_max;
-    else return std::numeric_limits<double>::infinity();
+    if constexpr (BoundedTargetRule<Target>)
+      return learner_.target_rule().q_max;
+    else
+      return std::numeric_limits<double>::infinity();
   }
 
  private:
   static CqlConfig checked(const CqlConfig& cfg, const CqlData<T>& data) {
     cfg.validate("CqlTrainer::CqlTrainer");
     require(data.size() >= 1, "CqlTrainer::CqlTrainer", "transitions", data.size(), ">= 1");
-    require(data.obs_dim() == cfg.obs_dim, "CqlTrainer::CqlTrainer", "data obs_dim",
-            data.obs_dim(), cfg.obs_dim);
-    require(data.act_dim() == cfg.act_dim, "CqlTrainer::CqlTrainer", "data act_dim",
-            data.act_dim(), cfg.act_dim);
+    require(data.obs_dim() == cfg.obs_dim, "CqlTrainer::CqlTrainer", "data obs_dim", data.obs_dim(),
+            cfg.obs_dim);
+    require(data.act_dim() == cfg.act_dim, "CqlTrainer::CqlTrainer", "data act_dim", data.act_dim(),
+            cfg.act_dim);
     return cfg;
   }
 

@@ -27,11 +27,11 @@ namespace synthrl {
 template <std::floating_point T>
 struct DtBatch {
   Index B = 0, K = 0;
-  Mat<T> states;                     ///< (B*K, S), normalised
-  Mat<T> actions;                    ///< (B*K, A), also the targets
-  Mat<T> rtg;                        ///< (B*K, 1), scaled returns-to-go
+  Mat<T> states;                        ///< (B*K, S), normalised
+  Mat<T> actions;                       ///< (B*K, A), also the targets
+  Mat<T> rtg;                           ///< (B*K, 1), scaled returns-to-go
   std::vector<std::int32_t> timesteps;  ///< (B*K)
-  Vec<T> mask;                       ///< (B*K), 1 = real step, 0 = padding
+  Vec<T> mask;                          ///< (B*K), 1 = real step, 0 = padding
 
   /// Sizes every buffer (no allocation when the shape is unchanged).
   void resize(Index b, Index k, Index S, Index A) {

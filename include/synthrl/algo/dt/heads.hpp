@@ -99,14 +99,14 @@ class LinearActionHead {
 /// module (for weight tying), and its parameters for the optimiser (visit_params). A user head
 /// is any template with these members (tests/dt/test_dt_head.cpp has two).
 template <template <class> class H, class T>
-concept DtActionHead =
-    std::floating_point<T> && std::constructible_from<H<T>, Index, Index, Rng&> &&
-    requires(H<T>& h, DtTokens<T>& tok, const Mat<T>& x) {
-      { h.forward(tok, x) } -> std::same_as<const Mat<T>&>;
-      { h.backward(tok, x) } -> std::same_as<const Mat<T>&>;
-      h.zero_grad();
-      h.visit_params([](const auto&, auto&, auto&) {});
-      { H<T>::kTied } -> std::convertible_to<bool>;
-    };
+concept DtActionHead = std::floating_point<T> &&
+    std::constructible_from<H<T>, Index, Index, Rng&>&& requires(H<T>& h, DtTokens<T>& tok,
+                                                                 const Mat<T>& x) {
+  { h.forward(tok, x) } -> std::same_as<const Mat<T>&>;
+  { h.backward(tok, x) } -> std::same_as<const Mat<T>&>;
+  h.zero_grad();
+  h.visit_params([](const auto&, auto&, auto&) {});
+  { H<T>::kTied } -> std::convertible_to<bool>;
+};
 
 }  // namespace synthrl

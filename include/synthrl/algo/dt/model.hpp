@@ -39,7 +39,7 @@ struct DtModelConfig {
   Index state_dim = 0, act_dim = 0;
   Index max_timestep = 1000;  ///< rows of the timestep table (max_ep_len; P when it is wpe)
   GptConfig gpt = default_gpt();
-  double embd_pdrop = 0.1;    ///< dropout on the summed tokens
+  double embd_pdrop = 0.1;  ///< dropout on the summed tokens
 
   static GptConfig default_gpt() {
     GptConfig g;
@@ -60,7 +60,7 @@ struct DtModelConfig {
 /// template (`DtActionHead`).
 template <std::floating_point T, DtTokenOrder Order = LnThenTimestep,
           template <class> class Head = TiedActionHead>
-  requires DtActionHead<Head, T>
+requires DtActionHead<Head, T>
 class DecisionTransformer {
  public:
   using Scalar = T;
@@ -131,8 +131,8 @@ class DecisionTransformer {
   Head<T> head_;
   Dropout<T> drop_;
   TokenMat mask3_;  // (B, 3K) key mask, 1 = real step
-  Mat<T> hs_;     // (B*K, C)
-  Mat<T> dh_;     // (B*3K, C)
+  Mat<T> hs_;       // (B*K, C)
+  Mat<T> dh_;       // (B*3K, C)
 };
 
 /// The paper's DT+Synthetic model (timestep table = pre-trained wpe, tied action head).

@@ -39,27 +39,27 @@ namespace synthrl {
 
 /// Settings of a pre-training run (defaults: the paper's, except the data source).
 struct PretrainRunConfig {
-  std::string out;                 ///< run directory
+  std::string out;  ///< run directory
   bool resume = false;
   bool quiet = false;
   // data: a token file, a text file (bytes), or a streamed Markov chain
-  std::string data;                ///< .csv / .h5 token file (or text file with `text`)
+  std::string data;  ///< .csv / .h5 token file (or text file with `text`)
   bool text = false;
-  std::string bpe_vocab;           ///< with `text`: GPT-2 vocab.json (both BPE files or neither)
-  std::string bpe_merges;          ///< with `text`: GPT-2 merges.txt
-  bool csv_targets = false;        ///< CSV with input/target line pairs
+  std::string bpe_vocab;     ///< with `text`: GPT-2 vocab.json (both BPE files or neither)
+  std::string bpe_merges;    ///< with `text`: GPT-2 merges.txt
+  bool csv_targets = false;  ///< CSV with input/target line pairs
   std::optional<MarkovChainConfig> stream;  ///< stream from this chain instead of a file
-  Index holdout = 0;               ///< last rows of a file kept for val_loss
+  Index holdout = 0;                        ///< last rows of a file kept for val_loss
   // model and optimisation
-  GptLmConfig lm = no_vocab();     ///< vocab 0: from the data; positions = the context
+  GptLmConfig lm = no_vocab();  ///< vocab 0: from the data; positions = the context
 
   static GptLmConfig no_vocab() {
     GptLmConfig c;
     c.vocab = 0;
     return c;
   }
-  Index batch = 64;                ///< sequences per update
-  Index context = 0;               ///< 0: the data's sequence length
+  Index batch = 64;   ///< sequences per update
+  Index context = 0;  ///< 0: the data's sequence length
   std::int64_t updates = 20000;
   std::string schedule = "paper";  ///< "paper" (accelerate quirk, scaled) or "linear"
   std::int64_t warmup = 10000;     ///< for "linear"
@@ -79,11 +79,12 @@ struct PretrainRunResult {
 /// The LM sizes stored in a pre-training checkpoint.
 inline GptLmConfig read_lm_config(const CheckpointReader& r) {
   GptLmConfig c;
-  for (const char* k : {"lm.vocab", "lm.positions", "lm.n_embd", "lm.n_layer", "lm.n_head", "lm.n_inner",
-                        "lm.activation"})
+  for (const char* k : {"lm.vocab", "lm.positions", "lm.n_embd", "lm.n_layer", "lm.n_head",
+                        "lm.n_inner", "lm.activation"})
     if (!r.has_counter(k))
-      fail<DataError>("read_lm_config", "'" + r.path() + "' is not a GPT pre-training checkpoint (no counter " +
-                                            k + ")");
+      fail<DataError>(
+          "read_lm_config",
+          "'" + r.path() + "' is not a GPT pre-training checkpoint (no counter " + k + ")");
   c.vocab = r.counter("lm.vocab");
   c.positions = r.counter("lm.positions");
   c.gpt.n_embd = r.counter("lm.n_embd");
@@ -145,7 +146,8 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
     CheckpointReader r(run.checkpoint_path().string());
     const GptLmConfig stored = read_lm_config(r);
     if (stored.vocab != lmc.vocab || stored.positions != lmc.positions)
-      fail<InvalidArgument>("pretrain", "checkpoint vocab/positions", shape_str(stored.vocab, stored.positions),
+      fail<InvalidArgument>("pretrain", "checkpoint vocab/positions",
+                            shape_str(stored.vocab, stored.positions),
                             shape_str(lmc.vocab, lmc.positions));
     r.load_module("model", lm);
     r.load_optimizer("optimizer", opt);
@@ -190,14 +192,17 @@ PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, S
       row.values = {{"loss", window / static_cast<double>(in_window)}, {"lr", lr}};
       if (val) {
         val->seek(0);
-        row.values.emplace_back("val_loss", trainer.evaluate(*val, std::max<Index>(1, val->rows() / cfg.batch)));
+        row.values.emplace_back(
+            "val_loss", trainer.evaluate(*val, std::max<Index>(1, val->rows() / cfg.batch)));
       }
       run.append(row);
       window = 0.0;
       in_window = 0;
     }
     if (done % cfg.checkpoint_every == 0 || done == cfg.updates) save(done);
-    bar.update(done, "loss " + std::to_string(run.rows().empty() ? 0.0 : RunDir::value(run.rows().back(), "loss")));
+    bar.update(done, "loss " + std::to_string(run.rows().empty()
+                                                  ? 0.0
+                                                  : RunDir::value(run.rows().back(), "loss")));
   }
   bar.finish();
   PretrainRunResult res;
@@ -232,9 +237,10 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   const bool bpe = !cfg.bpe_vocab.empty() || !cfg.bpe_merges.empty();
   if (bpe) {
     require(!cfg.bpe_vocab.empty() && !cfg.bpe_merges.empty(), kWhere, "BPE files",
-            cfg.bpe_vocab.empty() ? "merges only" : "vocab only", "both vocab.json and merges.txt, or neither");
-    require(cfg.text && !cfg.stream, kWhere, "data for BPE", cfg.stream ? "a stream" : "a token file",
-            "a text file (text = true)");
+            cfg.bpe_vocab.empty() ? "merges only" : "vocab only",
+            "both vocab.json and merges.txt, or neither");
+    require(cfg.text && !cfg.stream, kWhere, "data for BPE",
+            cfg.stream ? "a stream" : "a token file", "a text file (text = true)");
   }
   GptLmConfig lmc = cfg.lm;
   // Batches are batch x context tokens: refuse sizes whose product would overflow.
@@ -269,8 +275,10 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
     require(lmc.vocab >= mc.states, kWhere, "vocab", lmc.vocab, ">= the chain's states");
     lmc.positions = mc.length;
     check_batch(mc.length);
-    j.set("data", "stream:mc").set("states", static_cast<std::int64_t>(mc.states))
-        .set("order", static_cast<std::int64_t>(mc.order)).set("temperature", mc.temperature)
+    j.set("data", "stream:mc")
+        .set("states", static_cast<std::int64_t>(mc.states))
+        .set("order", static_cast<std::int64_t>(mc.order))
+        .set("temperature", mc.temperature)
         .set("data_seed", mc.seed);
     finish_json(lmc);
     StreamBatches<MarkovChain<>> src(chain, cfg.batch, mc.length);
@@ -294,19 +302,25 @@ inline PretrainRunResult run_pretrain(const PretrainRunConfig& cfg) {
   require(cfg.holdout >= 0 && cfg.holdout < f.tokens.rows(), kWhere, "holdout", cfg.holdout,
           "in [0, rows)");
   const Index ntrain = f.tokens.rows() - cfg.holdout;
-  TokenMat tr = f.tokens.topRows(ntrain), ty = f.targets.size() ? TokenMat(f.targets.topRows(ntrain)) : TokenMat();
+  TokenMat tr = f.tokens.topRows(ntrain),
+           ty = f.targets.size() ? TokenMat(f.targets.topRows(ntrain)) : TokenMat();
   std::optional<TokenRows> val;
   if (cfg.holdout > 0) {
     require(cfg.holdout >= cfg.batch, kWhere, "holdout", cfg.holdout, ">= batch");
     val.emplace(TokenMat(f.tokens.bottomRows(cfg.holdout)),
-                f.targets.size() ? TokenMat(f.targets.bottomRows(cfg.holdout)) : TokenMat(), cfg.batch, 0);
+                f.targets.size() ? TokenMat(f.targets.bottomRows(cfg.holdout)) : TokenMat(),
+                cfg.batch, 0);
   }
   TokenRows src(std::move(tr), std::move(ty), cfg.batch, cfg.opt.seed);
-  j.set("data", cfg.data).set("text", cfg.text).set("rows", static_cast<std::int64_t>(ntrain))
-      .set("holdout", static_cast<std::int64_t>(cfg.holdout)).set("targets", src.has_targets());
+  j.set("data", cfg.data)
+      .set("text", cfg.text)
+      .set("rows", static_cast<std::int64_t>(ntrain))
+      .set("holdout", static_cast<std::int64_t>(cfg.holdout))
+      .set("targets", src.has_targets());
   if (cfg.text) j.set("tokenizer", bpe ? "gpt2-bpe" : "bytes");
   if (bpe)
-    j.set("bpe_vocab", cfg.bpe_vocab).set("bpe_merges", cfg.bpe_merges)
+    j.set("bpe_vocab", cfg.bpe_vocab)
+        .set("bpe_merges", cfg.bpe_merges)
         .set("bpe_tokens", static_cast<std::int64_t>(tokenizer->tokens()))
         .set("bpe_merge_rules", static_cast<std::int64_t>(tokenizer->merges()));
   finish_json(lmc);

@@ -117,11 +117,13 @@ class DtTokens {
     const Index N = N3 / 3;
     dtau_.resize(N, C);
     if constexpr (Order::kLnFirst) {
-      for (Index i = 0; i < N; ++i) dtau_.row(i) = dy.row(3 * i) + dy.row(3 * i + 1) + dy.row(3 * i + 2);
+      for (Index i = 0; i < N; ++i)
+        dtau_.row(i) = dy.row(3 * i) + dy.row(3 * i + 1) + dy.row(3 * i + 2);
     }
     const Mat<T>& dz = ln_.backward(dy);
     if constexpr (!Order::kLnFirst) {
-      for (Index i = 0; i < N; ++i) dtau_.row(i) = dz.row(3 * i) + dz.row(3 * i + 1) + dz.row(3 * i + 2);
+      for (Index i = 0; i < N; ++i)
+        dtau_.row(i) = dz.row(3 * i) + dz.row(3 * i + 1) + dz.row(3 * i + 2);
     }
     timestep_.backward(dtau_);
     de_.resize(N, C);

@@ -37,13 +37,13 @@
 #include <optional>
 #include <string>
 
-#include "synthrl/core/format.hpp"
 #include "synthrl/algo/dt/evaluate.hpp"
 #include "synthrl/algo/dt/model.hpp"
 #include "synthrl/algo/dt/pretrain_run.hpp"
 #include "synthrl/algo/dt/trainer.hpp"
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
+#include "synthrl/core/format.hpp"
 #include "synthrl/core/version.hpp"
 #include "synthrl/data/d4rl.hpp"
 #include "synthrl/env/registry.hpp"
@@ -71,20 +71,20 @@ inline DtEnvDefaults dt_env_defaults(std::string_view env) {
 
 /// Settings of a DT run (defaults: the paper's).
 struct DtRunConfig {
-  std::string dataset;   ///< D4RL-layout HDF5 file
-  std::string env;       ///< environment name (or a D4RL dataset name)
-  std::string init;      ///< GPT pre-training checkpoint; empty = baseline DT
-  std::string out;       ///< run directory
+  std::string dataset;  ///< D4RL-layout HDF5 file
+  std::string env;      ///< environment name (or a D4RL dataset name)
+  std::string init;     ///< GPT pre-training checkpoint; empty = baseline DT
+  std::string out;      ///< run directory
   bool resume = false, quiet = false;
   std::int64_t updates = 100000, eval_every = 5000;
   Index eval_episodes = 10;
   double target = std::numeric_limits<double>::quiet_NaN();     ///< NaN: per-env default
   double rtg_scale = std::numeric_limits<double>::quiet_NaN();  ///< NaN: per-env default
-  DtTrainConfig train{};   ///< eps is chosen by the model kind unless `eps_set`
+  DtTrainConfig train{};  ///< eps is chosen by the model kind unless `eps_set`
   bool eps_set = false;
-  Index embed = 128, layers = 3, heads = 1;  ///< baseline model sizes
-  double dropout = 0.2;                       ///< residual/MLP dropout
-  double data_fraction = 1.0;                 ///< fraction of the episodes used, (0, 1]
+  Index embed = 128, layers = 3, heads = 1;          ///< baseline model sizes
+  double dropout = 0.2;                              ///< residual/MLP dropout
+  double data_fraction = 1.0;                        ///< fraction of the episodes used, (0, 1]
   FractionMode fraction_mode = FractionMode::First;  ///< first episodes, or random with the seed
 };
 
@@ -125,12 +125,15 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
     CheckpointReader r(run.checkpoint_path().string());
     // Resuming must train on the same data (checkpoints without the attributes used it all).
-    const std::string f = r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
+    const std::string f =
+        r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
     const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
-    const std::string want_f = shortest_decimal(cfg.data_fraction), want_m = fraction_mode_name(cfg.fraction_mode);
+    const std::string want_f = shortest_decimal(cfg.data_fraction),
+                      want_m = fraction_mode_name(cfg.fraction_mode);
     if (f != want_f || m != want_m)
-      fail<InvalidArgument>("run_train_dt", "data fraction on resume", want_f + " " + want_m,
-                            f + " " + m + " (as recorded in " + run.checkpoint_path().string() + ")");
+      fail<InvalidArgument>(
+          "run_train_dt", "data fraction on resume", want_f + " " + want_m,
+          f + " " + m + " (as recorded in " + run.checkpoint_path().string() + ")");
     r.load_module("model", model);
     r.load_optimizer("optimizer", opt);
     r.load_rng("dropout_rng", trainer.dropout_rng());
@@ -153,9 +156,9 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
     const std::int64_t done = k + 1;
     if (done % cfg.eval_every == 0 || done == cfg.updates) {
       const DtEvalResult ev =
-          evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, target, rtg_scale,
-                      cfg.eval_episodes, tc.seed * 1000003ULL + static_cast<std::uint64_t>(done),
-                      env.action_high());
+          evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, target,
+                      rtg_scale, cfg.eval_episodes,
+                      tc.seed * 1000003ULL + static_cast<std::uint64_t>(done), env.action_high());
       const double score = normalized_score(ev.mean_return, env_name);
       ProgressRow row;
       row.update = done;
@@ -178,8 +181,11 @@ DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<f
   res.final_score = run.final_of("normalized_score");
   res.best_score = run.best_of("normalized_score");
   JsonObject extra;
-  extra.set("algorithm", "dt").set("env", env_name).set("pretrained", !cfg.init.empty())
-      .raw("data_fraction", shortest_decimal(cfg.data_fraction)).set("transitions", static_cast<std::int64_t>(data.size()));
+  extra.set("algorithm", "dt")
+      .set("env", env_name)
+      .set("pretrained", !cfg.init.empty())
+      .raw("data_fraction", shortest_decimal(cfg.data_fraction))
+      .set("transitions", static_cast<std::int64_t>(data.size()));
   run.write_summary(cfg.updates, res.seconds, extra);
   return res;
 }
@@ -195,9 +201,10 @@ inline DtTrajectories<float> dt_data_from(const Dataset& d, double rtg_scale,
       actions(i, j) = std::clamp(static_cast<float>(actions(i, j) / action_scale(j)), -1.0f, 1.0f);
   std::vector<std::uint8_t> term(d.terminals().begin(), d.terminals().begin() + n);
   std::vector<std::uint8_t> tout(d.timeouts().begin(), d.timeouts().begin() + n);
-  return DtTrajectories<float>(d.observations().topRows(n), actions,
-                               std::span<const float>(d.rewards().data(), static_cast<std::size_t>(n)),
-                               term, tout, rtg_scale);
+  return DtTrajectories<float>(
+      d.observations().topRows(n), actions,
+      std::span<const float>(d.rewards().data(), static_cast<std::size_t>(n)), term, tout,
+      rtg_scale);
 }
 
 }  // namespace detail
@@ -212,12 +219,13 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
   const double target = std::isnan(cfg.target) ? def.target : cfg.target;
   const double scale = std::isnan(cfg.rtg_scale) ? def.rtg_scale : cfg.rtg_scale;
   check_positive(kWhere, "rtg_scale", scale);
-  require(cfg.data_fraction > 0.0 && cfg.data_fraction <= 1.0, kWhere, "data_fraction", cfg.data_fraction,
-          "in (0, 1]");
+  require(cfg.data_fraction > 0.0 && cfg.data_fraction <= 1.0, kWhere, "data_fraction",
+          cfg.data_fraction, "in (0, 1]");
   AnyEnv env = make_env(cfg.env);
   const Dataset full = read_d4rl(cfg.dataset);
   std::optional<Dataset> part;
-  if (cfg.data_fraction < 1.0) part = full.fraction(cfg.data_fraction, cfg.fraction_mode, cfg.train.seed);
+  if (cfg.data_fraction < 1.0)
+    part = full.fraction(cfg.data_fraction, cfg.fraction_mode, cfg.train.seed);
   const Dataset& ds = part ? *part : full;
   require(ds.obs_dim() == env.obs_dim(), kWhere, "dataset obs_dim", ds.obs_dim(), env.obs_dim());
   require(ds.act_dim() == env.act_dim(), kWhere, "dataset act_dim", ds.act_dim(), env.act_dim());
@@ -228,16 +236,28 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
   const DtTrajectories<float> data = detail::dt_data_from(ds, scale, act_scale);
   DtTrainConfig tc = cfg.train;
   JsonObject j;
-  j.set("algorithm", "dt").set("version", kVersion).set("dataset", cfg.dataset).set("env", env.info().name)
-      .set("init", cfg.init).set("seed", tc.seed).set("updates", cfg.updates)
-      .set("eval_every", cfg.eval_every).set("eval_episodes", static_cast<std::int64_t>(cfg.eval_episodes))
-      .set("target", target).set("rtg_scale", scale)
-      .set("batch", static_cast<std::int64_t>(tc.batch)).set("context", static_cast<std::int64_t>(tc.context))
-      .set("lr", tc.lr).set("weight_decay", tc.weight_decay).set("warmup", tc.warmup)
-      .set("clip_norm", tc.clip_norm).set("trajectories", static_cast<std::int64_t>(data.num_trajectories()))
+  j.set("algorithm", "dt")
+      .set("version", kVersion)
+      .set("dataset", cfg.dataset)
+      .set("env", env.info().name)
+      .set("init", cfg.init)
+      .set("seed", tc.seed)
+      .set("updates", cfg.updates)
+      .set("eval_every", cfg.eval_every)
+      .set("eval_episodes", static_cast<std::int64_t>(cfg.eval_episodes))
+      .set("target", target)
+      .set("rtg_scale", scale)
+      .set("batch", static_cast<std::int64_t>(tc.batch))
+      .set("context", static_cast<std::int64_t>(tc.context))
+      .set("lr", tc.lr)
+      .set("weight_decay", tc.weight_decay)
+      .set("warmup", tc.warmup)
+      .set("clip_norm", tc.clip_norm)
+      .set("trajectories", static_cast<std::int64_t>(data.num_trajectories()))
       .set("transitions", static_cast<std::int64_t>(data.size()))
       .set("episodes", static_cast<std::int64_t>(ds.episodes().size()))
-      .raw("data_fraction", shortest_decimal(cfg.data_fraction)).set("fraction_mode", fraction_mode_name(cfg.fraction_mode));
+      .raw("data_fraction", shortest_decimal(cfg.data_fraction))
+      .set("fraction_mode", fraction_mode_name(cfg.fraction_mode));
   Rng init_rng(tc.seed, 13);
   if (!cfg.init.empty()) {
     CheckpointReader r(cfg.init);
@@ -253,9 +273,13 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
     transfer_lm_to_dt(lm, model);
     if (!cfg.eps_set) tc.eps = 1e-6;
     tc.double_update_timestep = true;
-    j.set("variant", "dt+pretrained").set("eps", tc.eps).set("embed", static_cast<std::int64_t>(lc.gpt.n_embd))
-        .set("layers", static_cast<std::int64_t>(lc.gpt.n_layer)).set("heads", static_cast<std::int64_t>(lc.gpt.n_head))
-        .set("dropout", cfg.dropout).set("double_update_timestep", true);
+    j.set("variant", "dt+pretrained")
+        .set("eps", tc.eps)
+        .set("embed", static_cast<std::int64_t>(lc.gpt.n_embd))
+        .set("layers", static_cast<std::int64_t>(lc.gpt.n_layer))
+        .set("heads", static_cast<std::int64_t>(lc.gpt.n_head))
+        .set("dropout", cfg.dropout)
+        .set("double_update_timestep", true);
     return detail::dt_loop(cfg, model, data, env, target, scale, tc, j);
   }
   DtModelConfig mc;
@@ -269,9 +293,13 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
   BaselineDt<float> model(mc, init_rng);
   if (!cfg.eps_set) tc.eps = 1e-8;
   tc.double_update_timestep = false;
-  j.set("variant", "dt").set("eps", tc.eps).set("embed", static_cast<std::int64_t>(cfg.embed))
-      .set("layers", static_cast<std::int64_t>(cfg.layers)).set("heads", static_cast<std::int64_t>(cfg.heads))
-      .set("dropout", cfg.dropout).set("double_update_timestep", false);
+  j.set("variant", "dt")
+      .set("eps", tc.eps)
+      .set("embed", static_cast<std::int64_t>(cfg.embed))
+      .set("layers", static_cast<std::int64_t>(cfg.layers))
+      .set("heads", static_cast<std::int64_t>(cfg.heads))
+      .set("dropout", cfg.dropout)
+      .set("double_update_timestep", false);
   return detail::dt_loop(cfg, model, data, env, target, scale, tc, j);
 }
 

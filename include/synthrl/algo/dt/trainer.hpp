@@ -19,8 +19,8 @@
 /// when `double_update_timestep` is set, the timestep table listed twice so it receives two
 /// AdamW updates per step like the pre-trained `wpe` in the reference.
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <optional>
@@ -44,15 +44,15 @@ namespace synthrl {
 /// Numbers of DT fine-tuning (defaults: the paper's).
 struct DtTrainConfig {
   Index batch = 64;
-  Index context = 20;                ///< K
+  Index context = 20;  ///< K
   double lr = 1e-4;
   double weight_decay = 1e-4;
-  double eps = 1e-6;                 ///< 1e-6 with a pre-trained model, 1e-8 for the baseline
-  std::int64_t warmup = 5000;        ///< LambdaLR min((k+1)/W, 1)
+  double eps = 1e-6;           ///< 1e-6 with a pre-trained model, 1e-8 for the baseline
+  std::int64_t warmup = 5000;  ///< LambdaLR min((k+1)/W, 1)
   double clip_norm = 0.25;
   bool double_update_timestep = true;  ///< reference quirk for the pre-trained wpe
   std::uint64_t seed = 0;
-  int threads = 1;                   ///< 1, or 2 lanes splitting the batch (see file header)
+  int threads = 1;  ///< 1, or 2 lanes splitting the batch (see file header)
 
   void validate(const char* where) const {
     require(threads == 1 || threads == 2, where, "threads", threads, "1 or 2");
@@ -135,8 +135,8 @@ class DtTrainer {
   T step(const DtTrajectories<T>& data) {
     require(data.state_dim() == model_.config().state_dim, "DtTrainer::step", "state_dim",
             data.state_dim(), model_.config().state_dim);
-    require(data.act_dim() == model_.config().act_dim, "DtTrainer::step", "act_dim",
-            data.act_dim(), model_.config().act_dim);
+    require(data.act_dim() == model_.config().act_dim, "DtTrainer::step", "act_dim", data.act_dim(),
+            model_.config().act_dim);
     Rng batch_rng(cfg_.seed, kDtBatchStreamBase + static_cast<std::uint64_t>(opt_.steps()));
     sampler_.sample(data, cfg_.batch, cfg_.context, batch_rng, batch_);
     return step(batch_);
@@ -195,8 +195,15 @@ class DtTrainer {
     model_.train(dropout_rng_, SequenceLane{0, B0, B1});
     replica_->train(replica_rng_, SequenceLane{B0, B1, 0});
     const Mat<T>* pred[2] = {nullptr, nullptr};
-    lanes_.run([&] { model_.zero_grad(); pred[0] = &model_.forward(half_[0]); },
-               [&] { replica_->zero_grad(); pred[1] = &replica_->forward(half_[1]); });
+    lanes_.run(
+        [&] {
+          model_.zero_grad();
+          pred[0] = &model_.forward(half_[0]);
+        },
+        [&] {
+          replica_->zero_grad();
+          pred[1] = &replica_->forward(half_[1]);
+        });
     pred_.resize(B * K, pred[0]->cols());
     pred_.topRows(B0 * K) = *pred[0];
     pred_.bottomRows(B1 * K) = *pred[1];

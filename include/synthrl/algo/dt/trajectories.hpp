@@ -72,12 +72,16 @@ class DtTrajectories {
     for (Index i = 0; i < N; ++i) mean_ += observations.row(i).template cast<double>().transpose();
     mean_ /= static_cast<double>(N);
     for (Index i = 0; i < N; ++i)
-      std_ += (observations.row(i).template cast<double>().transpose() - mean_).array().square().matrix();
+      std_ += (observations.row(i).template cast<double>().transpose() - mean_)
+                  .array()
+                  .square()
+                  .matrix();
     std_ = (std_ / static_cast<double>(N)).array().sqrt() + 1e-6;
     states_.resize(N, S);
     for (Index i = 0; i < N; ++i)
       for (Index j = 0; j < S; ++j)
-        states_(i, j) = static_cast<T>((static_cast<double>(observations(i, j)) - mean_(j)) / std_(j));
+        states_(i, j) =
+            static_cast<T>((static_cast<double>(observations(i, j)) - mean_(j)) / std_(j));
     pad_state_.resize(S);
     for (Index j = 0; j < S; ++j) pad_state_(j) = static_cast<T>(-mean_(j) / std_(j));
     // Returns-to-go and timesteps.
@@ -116,9 +120,9 @@ class DtTrajectories {
   /// Undiscounted return of trajectory `e`.
   double trajectory_return(Index e) const { return returns_[static_cast<std::size_t>(e)]; }
 
-  const Mat<T>& states() const { return states_; }    ///< (N, S), normalised
-  const Mat<T>& actions() const { return actions_; }  ///< (N, A)
-  const Vec<T>& rtg() const { return rtg_; }          ///< (N), scaled
+  const Mat<T>& states() const { return states_; }                          ///< (N, S), normalised
+  const Mat<T>& actions() const { return actions_; }                        ///< (N, A)
+  const Vec<T>& rtg() const { return rtg_; }                                ///< (N), scaled
   const std::vector<std::int32_t>& timesteps() const { return timestep_; }  ///< (N)
   /// What normalising an all-zero state gives, -mean/std (the reference pads states with zeros
   /// before normalising). (1, S)

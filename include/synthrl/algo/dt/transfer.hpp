@@ -14,9 +14,9 @@
 #include <string_view>
 #include <type_traits>
 
+#include "synthrl/algo/dt/model.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/algo/dt/model.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 
 namespace synthrl {
@@ -28,7 +28,7 @@ inline DtModelConfig dt_config_from_lm(const GptLmConfig& lm, Index state_dim, I
   c.act_dim = act_dim;
   c.max_timestep = lm.positions;
   c.gpt = lm.gpt;
-  c.gpt.attn_pdrop = 0.1;   // the reference sets these when loading the checkpoint
+  c.gpt.attn_pdrop = 0.1;  // the reference sets these when loading the checkpoint
   c.gpt.resid_pdrop = 0.2;
   c.embd_pdrop = lm.embd_pdrop;
   return c;
@@ -72,8 +72,8 @@ void transfer_lm_to_dt(GptLm<T>& lm, Dt& dt) {
   Mat<T>& table = dt.tokens().timestep().weight();
   const Mat<T>& wpe = lm.wpe().weight();
   if (table.rows() != wpe.rows() || table.cols() != wpe.cols())
-    fail<InvalidArgument>(kWhere, "shape of wpe -> embed_timestep", shape_str(wpe.rows(), wpe.cols()),
-                          shape_str(table.rows(), table.cols()));
+    fail<InvalidArgument>(kWhere, "shape of wpe -> embed_timestep",
+                          shape_str(wpe.rows(), wpe.cols()), shape_str(table.rows(), table.cols()));
   table = wpe;
 }
 

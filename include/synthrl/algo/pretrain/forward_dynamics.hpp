@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "synthrl/algo/cql/critic.hpp"
-#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/check.hpp"
+#include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/optim/adam.hpp"
 
@@ -58,8 +58,9 @@ struct IndexedTransitions {
     for (std::size_t i = 0; i < states.size(); ++i) {
       if (states[i] < 0 || states[i] >= S || next_states[i] < 0 || next_states[i] >= S)
         fail<OutOfRange>(where, "state id at row " + std::to_string(i),
-                         std::min(states[i], next_states[i]) < 0 ? std::min(states[i], next_states[i])
-                                                                 : std::max(states[i], next_states[i]),
+                         std::min(states[i], next_states[i]) < 0
+                             ? std::min(states[i], next_states[i])
+                             : std::max(states[i], next_states[i]),
                          "in [0, " + std::to_string(S) + ")");
       if (actions[i] < 0 || actions[i] >= A)
         fail<OutOfRange>(where, "action id at row " + std::to_string(i), actions[i],
@@ -76,7 +77,11 @@ class ForwardDynamicsPretrainer {
   /// Borrows the critics, the optimiser over both (e.g. CqlLearner::q_optimizer()) and the data.
   ForwardDynamicsPretrainer(CqlCritic<T>& c1, CqlCritic<T>& c2, Adam<T>& opt,
                             IndexedTransitions data, ForwardDynamicsConfig cfg)
-      : critic_{&c1, &c2}, opt_(opt), data_(data), cfg_(cfg), rng_(cfg.seed, 3),
+      : critic_{&c1, &c2},
+        opt_(opt),
+        data_(data),
+        cfg_(cfg),
+        rng_(cfg.seed, 3),
         lanes_(cfg.threads) {
     const char* w = "ForwardDynamicsPretrainer::ForwardDynamicsPretrainer";
     cfg_.validate();
@@ -128,7 +133,8 @@ class ForwardDynamicsPretrainer {
       d_[c] *= T(2) / static_cast<T>(B * dS);
       q.backward_next_obs(d_[c], &side);
     };
-    help_.run(lanes_, [&](auto& side) { one(0, side); }, [&](auto& side) { one(1, side); });
+    help_.run(
+        lanes_, [&](auto& side) { one(0, side); }, [&](auto& side) { one(1, side); });
     const double loss = loss_[0] + loss_[1];
     if (!std::isfinite(loss))
       fail<NumericalError>("ForwardDynamicsPretrainer::step",
@@ -150,11 +156,11 @@ class ForwardDynamicsPretrainer {
   ForwardDynamicsConfig cfg_;
   Rng rng_;
   detail::TwoLane lanes_;
-  detail::LaneHelp help_;  // a lane done with its critic helps the other's
+  detail::LaneHelp help_;    // a lane done with its critic helps the other's
   std::vector<Index> rows_;  // (B) transitions of the drawn batch
-  Mat<T> x_;     // (B, dS + dA)
-  Mat<T> y_;     // (B, dS)
-  Mat<T> d_[2];  // (B, dS)
+  Mat<T> x_;                 // (B, dS + dA)
+  Mat<T> y_;                 // (B, dS)
+  Mat<T> d_[2];              // (B, dS)
   double loss_[2] = {0, 0};
   std::int64_t updates_ = 0;
 };

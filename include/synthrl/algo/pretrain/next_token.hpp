@@ -42,7 +42,9 @@ namespace synthrl {
 
 /// A source of pre-training batches.
 template <class S>
-concept TokenBatchSource = requires(S& s, TokenMat& tok, TokenMat* tgt) { s.next(tok, tgt); };
+concept TokenBatchSource = requires(S& s, TokenMat& tok, TokenMat* tgt) {
+  s.next(tok, tgt);
+};
 
 /// Batches of rows of an in-memory token matrix (N, L) (+ optional targets), shuffled once.
 class TokenRows {
@@ -97,8 +99,7 @@ class TokenRows {
 template <class Gen>
 class StreamBatches {
  public:
-  static constexpr bool kTargets =
-      requires(Gen& g, Eigen::Ref<TokenMat> x) { g.next(x, x); };
+  static constexpr bool kTargets = requires(Gen & g, Eigen::Ref<TokenMat> x) { g.next(x, x); };
 
   StreamBatches(Gen& gen, Index batch, Index length) : gen_(gen), batch_(batch), length_(length) {
     require(batch >= 1, "StreamBatches::StreamBatches", "batch", batch, ">= 1");
@@ -183,8 +184,8 @@ class NextTokenTrainer {
   template <TokenBatchSource Source>
   T step(Source& source) {
     source.next(tokens_, &targets_);
-    const bool use_targets = targets_.rows() == tokens_.rows() && targets_.cols() == tokens_.cols() &&
-                             targets_.size() > 0;
+    const bool use_targets = targets_.rows() == tokens_.rows() &&
+                             targets_.cols() == tokens_.cols() && targets_.size() > 0;
     return step(tokens_, use_targets ? &targets_ : nullptr);
   }
 
@@ -193,7 +194,8 @@ class NextTokenTrainer {
     const std::int64_t k = opt_.steps();
     T loss;
     try {
-      loss = replica_ && tokens.rows() >= 2 ? split_loss(tokens, targets) : one_lane_loss(tokens, targets);
+      loss = replica_ && tokens.rows() >= 2 ? split_loss(tokens, targets)
+                                            : one_lane_loss(tokens, targets);
     } catch (...) {
       lm_.eval();
       if (replica_) replica_->eval();

@@ -115,7 +115,8 @@ class LaneHelp {
     Slot& slot = slot_[me];
     serving_[me].store(true, std::memory_order_release);
     finished_.fetch_add(1, std::memory_order_acq_rel);
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::microseconds(TwoLane::kSpinMicros);
     for (int i = 0;; ++i) {
       const std::uint32_t ticket = slot.posted.load(std::memory_order_acquire);
       if (ticket != slot.done.load(std::memory_order_relaxed)) {
@@ -128,8 +129,10 @@ class LaneHelp {
         continue;
       }
       if (finished_.load(std::memory_order_acquire) == 2) break;
-      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until) std::this_thread::yield();
-      else cpu_pause();
+      if ((i & 63) == 63 && std::chrono::steady_clock::now() > until)
+        std::this_thread::yield();
+      else
+        cpu_pause();
     }
     serving_[me].store(false, std::memory_order_relaxed);
   }

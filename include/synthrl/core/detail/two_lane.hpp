@@ -6,9 +6,9 @@
 /// either task is rethrown in the caller after both finished.
 /// Hand-over: a task generation counter in an atomic; each side spins for up to kSpinMicros before
 /// sleeping on it (futex), so the many short tasks of one update are not delayed by wake-ups.
-/// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner, the pre-trainer and the DT trainer
-/// around each update) makes Eigen's own products single-threaded for that time and restores
-/// the previous setting afterwards. This matters only when Eigen is built with OpenMP
+/// The lanes are the parallelism: `EigenSingleThread` (held by the CQL learner, the pre-trainer and
+/// the DT trainer around each update) makes Eigen's own products single-threaded for that time and
+/// restores the previous setting afterwards. This matters only when Eigen is built with OpenMP
 /// (synthrl::openmp): lanes then never oversubscribe the cores, and every product sums in the
 /// same order whatever the lane count.
 

@@ -97,8 +97,7 @@ class GemmWorkspace : public Eigen::internal::level3_blocking<T, T> {
 /// dst = epi(alpha * lhs * rhs) (accumulate = false) or dst = epi(dst + alpha * lhs * rhs)
 /// (accumulate = true); epi from gemm_epilogue.hpp. dst must already have shape
 /// (lhs.rows(), rhs.cols()).
-template <class Dst, class Lhs, class Rhs, class T = typename Dst::Scalar,
-          class Epi = NoEpilogue>
+template <class Dst, class Lhs, class Rhs, class T = typename Dst::Scalar, class Epi = NoEpilogue>
 void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T alpha,
           bool accumulate, const Epi& epi = {}) {
   namespace in = Eigen::internal;
@@ -110,8 +109,10 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
   static_assert(bool(D::Flags & Eigen::RowMajorBit) || D::ColsAtCompileTime == 1,
                 "gemm: destination must be row-major");
   // Matrices are referenced, Transpose/Map views held by value (as in Eigen's own product).
-  using LhsRef = typename in::add_const_on_value_type<typename LhsTraits::DirectLinearAccessType>::type;
-  using RhsRef = typename in::add_const_on_value_type<typename RhsTraits::DirectLinearAccessType>::type;
+  using LhsRef =
+      typename in::add_const_on_value_type<typename LhsTraits::DirectLinearAccessType>::type;
+  using RhsRef =
+      typename in::add_const_on_value_type<typename RhsTraits::DirectLinearAccessType>::type;
   using LhsX = typename in::remove_all<typename LhsTraits::DirectLinearAccessType>::type;
   using RhsX = typename in::remove_all<typename RhsTraits::DirectLinearAccessType>::type;
   if (dst.rows() != a_lhs.rows() || dst.cols() != a_rhs.cols() || a_lhs.cols() != a_rhs.rows())

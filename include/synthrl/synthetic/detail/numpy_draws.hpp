@@ -97,8 +97,10 @@ inline std::int32_t searchsorted_right(const double* cdf, Index V, double u) {
   Index lo = 0, hi = V;
   while (lo < hi) {
     const Index mid = (lo + hi) / 2;
-    if (cdf[mid] <= u) lo = mid + 1;
-    else hi = mid;
+    if (cdf[mid] <= u)
+      lo = mid + 1;
+    else
+      hi = mid;
   }
   return static_cast<std::int32_t>(lo);
 }

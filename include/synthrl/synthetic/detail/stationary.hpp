@@ -38,9 +38,10 @@ inline std::vector<double> gth_stationary(Mat<double> T, std::string_view where)
     double s = 0;
     for (Index j = 0; j < k; ++j) s += T(k, j);
     if (!(s > 0))
-      fail<NumericalError>(where, "probability of leaving context " + std::to_string(k) +
-                                      " for a lower one after reduction", s,
-                           "> 0 (an irreducible chain with one stationary distribution)");
+      fail<NumericalError>(where,
+                           "probability of leaving context " + std::to_string(k) +
+                               " for a lower one after reduction",
+                           s, "> 0 (an irreducible chain with one stationary distribution)");
     for (Index i = 0; i < k; ++i) T(i, k) /= s;
     for (Index i = 0; i < k; ++i) {
       const double t = T(i, k);
@@ -63,9 +64,8 @@ inline std::vector<double> gth_stationary(Mat<double> T, std::string_view where)
 /// pi by lazy power iteration; `apply(pi, out)` sets out = pi T (both (m,)). Returns pi and
 /// its residual; NumericalError when `max_iterations` do not reach `tolerance`.
 template <class Apply>
-std::vector<double> power_stationary(Index m, Apply&& apply, double tolerance,
-                                     Index max_iterations, double& residual,
-                                     std::string_view where) {
+std::vector<double> power_stationary(Index m, Apply&& apply, double tolerance, Index max_iterations,
+                                     double& residual, std::string_view where) {
   std::vector<double> pi(static_cast<std::size_t>(m), 1.0 / static_cast<double>(m));
   std::vector<double> next(pi.size());
   for (Index it = 0; it <= max_iterations; ++it) {

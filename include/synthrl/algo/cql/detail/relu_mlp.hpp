@@ -106,8 +106,10 @@ class ReluMlp {
       Mat<T>& out = work[k % 2];
       out.resize(x.rows(), L.out_features());
       const BiasRelu<T> bias_relu{L.bias().data()};
-      if (h == nullptr) gemm(ws, out, x, L.weight().transpose(), T(1), false, bias_relu);
-      else gemm(ws, out, *h, L.weight().transpose(), T(1), false, bias_relu);
+      if (h == nullptr)
+        gemm(ws, out, x, L.weight().transpose(), T(1), false, bias_relu);
+      else
+        gemm(ws, out, *h, L.weight().transpose(), T(1), false, bias_relu);
       h = &out;
     }
     const Linear<T>& L = layers_.back();
@@ -119,17 +121,16 @@ class ReluMlp {
   /// See the file comment. dy (N, out). grad_rows = g; input gradient for rows [dx_row0, N)
   /// and columns [dx_col0, in) goes to input_grad() ((N - dx_row0, in - dx_col0)); pass
   /// dx_row0 = N to skip it. side: see the file comment (nullptr: this lane only).
-  void backward(const Eigen::Ref<const Mat<T>>& dy, Index grad_rows, Index dx_row0,
-                Index dx_col0, Side* side = nullptr) {
+  void backward(const Eigen::Ref<const Mat<T>>& dy, Index grad_rows, Index dx_row0, Index dx_col0,
+                Side* side = nullptr) {
     require_forwarded("ReluMlp::backward", y_);
     check_same_shape("ReluMlp::backward", "dy", dy, y_);
     check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
     if (L.out_features() == 1) {
-      backward_blocks(grad_rows, dx_row0, dx_col0, side,
-                      [&](Index r0, Index n, Index gb, BlockMap& dz) {
-                        scalar_head_block(dy, r0, n, gb, dz);
-                      });
+      backward_blocks(
+          grad_rows, dx_row0, dx_col0, side,
+          [&](Index r0, Index n, Index gb, BlockMap& dz) { scalar_head_block(dy, r0, n, gb, dz); });
       return;
     }
     const Mat<T>& hL = h_.back();
@@ -343,13 +344,13 @@ class ReluMlp {
   }
 
   std::vector<Linear<T>> layers_;
-  Mat<T> x_;                 // (N, in)
-  std::vector<Mat<T>> h_;    // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
-  Mat<T> h0_, h0_side_;      // (n, H_0) h_0 of the current block when recompute_h0_
-  bool recompute_h0_ = false;  // h_0 recomputed per block in backward (set by forward)
-  std::vector<Mat<T>> dzb_;  // dzb_[k]: (n, H_k) gradient before ReLU of one row block
-  Mat<T> y_;                 // (N, out)
-  Mat<T> dx_;                // (N - dx_row0, in - dx_col0)
+  Mat<T> x_;                     // (N, in)
+  std::vector<Mat<T>> h_;        // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
+  Mat<T> h0_, h0_side_;          // (n, H_0) h_0 of the current block when recompute_h0_
+  bool recompute_h0_ = false;    // h_0 recomputed per block in backward (set by forward)
+  std::vector<Mat<T>> dzb_;      // dzb_[k]: (n, H_k) gradient before ReLU of one row block
+  Mat<T> y_;                     // (N, out)
+  Mat<T> dx_;                    // (N - dx_row0, in - dx_col0)
   mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
   GemmWorkspace<T> ws_side_;     // those of the pieces offered to the other lane
 };

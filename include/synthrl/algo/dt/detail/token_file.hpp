@@ -32,7 +32,8 @@ struct TokenFile {
 };
 
 inline bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 inline Index max_id_plus_one(const TokenMat& m) { return m.size() ? Index{m.maxCoeff()} + 1 : 0; }
@@ -65,7 +66,8 @@ inline TokenFile read_token_csv_file(const std::string& path, bool with_targets)
         used = 0;
       }
       if (cell.empty() || used != cell.size() || v < 0 || v > 2147483647)
-        fail<DataError>("load_tokens", "line " + std::to_string(lines) + " of '" + path + "' has a bad id",
+        fail<DataError>("load_tokens",
+                        "line " + std::to_string(lines) + " of '" + path + "' has a bad id",
                         "'" + cell + "'", "a non-negative int32");
       all.push_back(static_cast<std::int32_t>(v));
       ++n;
@@ -87,9 +89,12 @@ inline TokenFile read_token_csv_file(const std::string& path, bool with_targets)
   for (Index r = 0; r < lines; ++r) {
     const std::int32_t* src = all.data() + r * L;
     for (Index c = 0; c < L; ++c) {
-      if (!with_targets) f.tokens(r, c) = src[c];
-      else if (r % 2 == 0) f.tokens(r / 2, c) = src[c];
-      else f.targets(r / 2, c) = src[c];
+      if (!with_targets)
+        f.tokens(r, c) = src[c];
+      else if (r % 2 == 0)
+        f.tokens(r / 2, c) = src[c];
+      else
+        f.targets(r / 2, c) = src[c];
     }
   }
   return f;
@@ -98,7 +103,8 @@ inline TokenFile read_token_csv_file(const std::string& path, bool with_targets)
 inline TokenFile read_text_bytes(const std::string& path, Index length) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail<IoError>("load_tokens", "cannot open '" + path + "'");
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
   require(length >= 2, "load_tokens", "sequence length for text", length, ">= 2");
   const Index N = static_cast<Index>(bytes.size()) / length;
   if (N < 1)
@@ -122,7 +128,8 @@ inline TokenFile load_tokens(const std::string& path, bool with_targets_csv = fa
 #ifdef SYNTHRL_HAVE_HDF5
     const auto file = h5::File::open(path);
     const auto& root = file.root();
-    if (!root.exists("tokens")) fail<DataError>("load_tokens", "no dataset 'tokens' in '" + path + "'");
+    if (!root.exists("tokens"))
+      fail<DataError>("load_tokens", "no dataset 'tokens' in '" + path + "'");
     f.tokens = root.dataset("tokens").read_matrix<std::int32_t>();
     if (root.exists("targets")) {
       f.targets = root.dataset("targets").read_matrix<std::int32_t>();
@@ -134,7 +141,8 @@ inline TokenFile load_tokens(const std::string& path, bool with_targets_csv = fa
     for (const char* key : {"states", "target_states"})
       if (root.has_attr(key)) f.vocab = std::max<Index>(f.vocab, root.read_attr<std::int64_t>(key));
 #else
-    fail<InvalidArgument>("load_tokens", "HDF5 token file '" + path + "' needs synthrl built with HDF5");
+    fail<InvalidArgument>("load_tokens",
+                          "HDF5 token file '" + path + "' needs synthrl built with HDF5");
 #endif
   } else {
     fail<InvalidArgument>("load_tokens", "token file extension of '" + path + "'", path,
