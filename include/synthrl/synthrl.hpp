@@ -27,6 +27,7 @@
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/mdp.hpp"
 #include "synthrl/synthetic/next_token_floor.hpp"
+#include "synthrl/synthetic/sampling.hpp"
 #include "synthrl/synthetic/token_tasks.hpp"
 #include "synthrl/synthetic/transitions.hpp"
 

@@ -1,6 +1,8 @@
-// Fast samplers (statistics, determinism), streaming, bad input, and file round trips.
+// Fast samplers and a user-written row sampler (statistics, determinism), streaming, bad input,
+// and file round trips.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -169,17 +171,24 @@ TEST_CASE("MarkovChain: next() streams the iterations in order and seek() resume
   CHECK(r.row(1) == it1.row(0));
 }
 
-TEST_CASE("IidTokens and SyntheticMdp: fast mode fits the distributions", "[synthetic][stats]") {
-  IidTokensConfig c;
-  c.states = 50;
-  c.batch = 32;
-  c.length = 512;
-  IidTokens<FastSampling> g(c);
-  TokenMat x(32, 512);
-  g.generate_iteration(0, x);
-  std::vector<double> counts(50), p(50, 1.0 / 50);
-  for (Index i = 0; i < x.size(); ++i) counts[static_cast<std::size_t>(x.data()[i])] += 1;
-  CHECK(chi_ok(chi_square(counts, p)));
+namespace {
+// IID tokens (uniform and softmax) and the MDP's action and next-state counts against their rows.
+template <class P>
+void check_iid_and_mdp_chi2() {
+  for (auto dist : {IidDistribution::uniform, IidDistribution::softmax}) {
+    IidTokensConfig c;
+    c.states = 50;
+    c.batch = 32;
+    c.length = 512;
+    c.distribution = dist;
+    c.temperature = 0.5;
+    IidTokens<P> g(c);
+    TokenMat x(32, 512);
+    g.generate_iteration(0, x);
+    std::vector<double> counts(50);
+    for (Index i = 0; i < x.size(); ++i) counts[static_cast<std::size_t>(x.data()[i])] += 1;
+    CHECK(chi_ok(chi_square(counts, g.distribution())));
+  }
 
   MdpConfig m;
   m.states = 10;
@@ -188,7 +197,7 @@ TEST_CASE("IidTokens and SyntheticMdp: fast mode fits the distributions", "[synt
   m.length = 1000;
   m.policy_temperature = 0.5;
   m.transition_temperature = 0.5;
-  SyntheticMdp<FastSampling> mdp(m);
+  SyntheticMdp<P> mdp(m);
   std::vector<std::int32_t> s(50000), a(50000), s2(50000);
   mdp.generate(0, 50, s, a, s2);
   std::vector<std::vector<double>> pa(10, std::vector<double>(10));
@@ -214,6 +223,59 @@ TEST_CASE("IidTokens and SyntheticMdp: fast mode fits the distributions", "[synt
   }
   INFO("chi2 " << chi << " dof " << dof);
   CHECK(chi_ok({chi, dof}));
+}
+
+// A user's row sampler: cumulative sums, drawn by binary search of u * total.
+struct CdfSampling {
+  static constexpr const char* kName = "cdf";
+  using Entry = double;
+  static void build(const double* p, Index n, double* row) {
+    double total = 0;
+    for (Index j = 0; j < n; ++j) row[j] = total += p[j];
+  }
+  static std::int32_t draw(const double* row, Index n, Rng& rng) {
+    const double u = rng.uniform() * row[n - 1];
+    const auto j = std::upper_bound(row, row + n, u) - row;
+    return static_cast<std::int32_t>(std::min<std::ptrdiff_t>(j, n - 1));
+  }
+};
+struct NoDraw {
+  static constexpr const char* kName = "no-draw";
+  using Entry = double;
+  static void build(const double*, Index, double*) {}
+};
+}  // namespace
+
+TEST_CASE("IidTokens and SyntheticMdp: fast mode fits the distributions", "[synthetic][stats]") {
+  check_iid_and_mdp_chi2<FastSampling>();
+}
+
+TEST_CASE("a user-written sampling policy drives every generator and fits the distributions",
+          "[synthetic][stats]") {
+  static_assert(SamplingPolicy<CdfSampling> && RowSampler<CdfSampling>);
+  static_assert(!SamplingPolicy<NoDraw>);
+  static_assert(kReferenceSampling<ExactSampling> && !kReferenceSampling<FastSampling>);
+  check_transitions_chi2<CdfSampling>(10, 1.0);
+  check_transitions_chi2<CdfSampling>(20, 0.3);
+  check_transitions_chi2<CdfSampling>(12, 0.5, 1000);  // rows in a small cache, or by rejection
+  check_iid_and_mdp_chi2<CdfSampling>();
+  // Its own stream layout: deterministic for a seed and thread count, not FastSampling's bits.
+  MarkovChainConfig c;
+  c.batch = 16;
+  c.length = 64;
+  c.order = 2;
+  MarkovChain<CdfSampling> a(c), b(c);
+  MarkovChain<FastSampling> f(c);
+  TokenMat x(16, 64), y(16, 64), z(16, 64);
+  a.generate_iteration(1, x);
+  b.generate_iteration(1, y);
+  f.generate_iteration(1, z);
+  CHECK(x == y);
+  CHECK(x != z);
+  IidTransitionsConfig t;
+  t.count = 100;
+  IidTransitions<CdfSampling> it(t);
+  CHECK(it.states() == IidTransitions<FastSampling>(t).states());
 }
 
 TEST_CASE("alias tables: frequencies match p and zero-probability tokens never appear",

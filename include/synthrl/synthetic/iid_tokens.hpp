@@ -8,8 +8,9 @@
 ///   g = default_rng(S0 + itr W + w),  tokens = argmax g.multinomial(1, p, size=(B/W, L))
 /// in row-major order. The one-hot (B/W, L, V) array numpy builds is never formed: each token
 /// costs numpy's binomial draws only (detail/numpy_draws.hpp).
-/// Fast sampling: sequence s draws from Rng(S0 ^ tag, s): uniform by `below(V)`, softmax by an
-/// alias table.
+/// Row samplers (FastSampling or a user's policy, synthetic/sampling.hpp): sequence s draws from
+/// Rng(S0 ^ tag, s): uniform by `below(V)`, softmax from the policy's row (FastSampling: an alias
+/// table).
 
 #include <cmath>
 #include <cstdint>
@@ -19,10 +20,10 @@
 #include "synthrl/core/generator.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
 #include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
+#include "synthrl/synthetic/sampling.hpp"
 #include "synthrl/synthetic/softmax.hpp"
 
 namespace synthrl {
@@ -43,10 +44,11 @@ struct IidTokensConfig {
 };
 
 /// IID token source.
-/// @tparam Policy  SamplingPolicy: `ExactSampling` or `FastSampling`
+/// @tparam Policy  SamplingPolicy: `ExactSampling`, `FastSampling` or a user's RowSampler
 template <SamplingPolicy Policy = ExactSampling>
 class IidTokens {
   static constexpr std::uint64_t kFastTag = 0x696964ULL;  // "iid"
+  static constexpr bool kExact = kReferenceSampling<Policy>;
 
  public:
   explicit IidTokens(const IidTokensConfig& cfg) : cfg_(cfg) {
@@ -66,12 +68,11 @@ class IidTokens {
       detail::seeded_softmax_row(std::span<const std::uint64_t>(&s0, 1), V, cfg.temperature,
                                  p_.data());
     }
-    cond_.resize(p_.size());
-    detail::multinomial_conditionals(p_.data(), cond_.data(), V);
-    alias_.resize(p_.size());
-    std::vector<double> scratch;
-    std::vector<std::int32_t> work;
-    build_alias(p_.data(), V, alias_.data(), scratch, work);
+    row_.resize(p_.size());
+    if constexpr (kExact)
+      detail::multinomial_conditionals(p_.data(), row_.data(), V);
+    else
+      Policy::build(p_.data(), V, row_.data());
   }
 
   const IidTokensConfig& config() const { return cfg_; }
@@ -85,15 +86,15 @@ class IidTokens {
     check_shape("IidTokens::generate_iteration", "out", out, cfg_.batch, cfg_.length);
     require(itr >= 0, "IidTokens::generate_iteration", "iteration", itr, ">= 0");
     const Index W = cfg_.streams, Bw = cfg_.batch / W, V = cfg_.states, L = cfg_.length;
-    const Index units = Policy::kExact ? W : cfg_.batch;
+    const Index units = kExact ? W : cfg_.batch;
     auto work = [&](int thread) {
       for (Index u = thread; u < units; u += cfg_.threads) {
-        if constexpr (Policy::kExact) {
+        if constexpr (kExact) {
           np::Generator g(cfg_.seed + static_cast<std::uint64_t>(itr * W + u));
           Pcg64& bits = g.bit_generator();
           for (Index b = 0; b < Bw; ++b)
             for (Index l = 0; l < L; ++l)
-              out(u * Bw + b, l) = detail::multinomial1(cond_.data(), V, bits);
+              out(u * Bw + b, l) = detail::multinomial1(row_.data(), V, bits);
         } else {
           Rng rng(cfg_.seed ^ kFastTag, static_cast<std::uint64_t>(itr * cfg_.batch + u));
           const auto v = static_cast<std::uint64_t>(V);
@@ -101,7 +102,7 @@ class IidTokens {
           if (cfg_.distribution == IidDistribution::uniform)
             for (Index l = 0; l < L; ++l) x[l] = static_cast<std::int32_t>(rng.below(v));
           else
-            for (Index l = 0; l < L; ++l) x[l] = alias_draw(alias_.data(), v, rng.bits());
+            for (Index l = 0; l < L; ++l) x[l] = Policy::draw(row_.data(), V, rng);
         }
       }
     };
@@ -129,9 +130,9 @@ class IidTokens {
 
  private:
   IidTokensConfig cfg_;
-  std::vector<double> p_, cond_;   // (V,)
-  std::vector<AliasEntry> alias_;  // (V,)
-  TokenMat buffer_;                // (B, L)
+  std::vector<double> p_;              // (V,)
+  std::vector<RowEntry<Policy>> row_;  // (V,) exact: multinomial conditionals; else the row
+  TokenMat buffer_;                    // (B, L)
   Index buffered_ = -1, position_ = 0;
 };
 

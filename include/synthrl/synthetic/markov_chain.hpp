@@ -13,13 +13,15 @@
 ///     i = 0 : x_0 of its B/W sequences = g.choice(V, size=B/W, p=P0)
 ///     i >= 1: x_i = argmax g.multinomial(1, P(.|c)) row by row (detail/numpy_draws.hpp)
 ///   Rows are stored as multinomial conditionals (8 bytes per entry) in a RowStore.
-/// Fast sampling (`FastSampling`, same distributions, NOT bit-identical to the reference):
+/// Row samplers (`FastSampling` or a user's policy, synthetic/sampling.hpp; same distributions,
+/// NOT bit-identical to the reference):
 ///   sequence s (global index itr B + k) draws from its own stream Rng(S0 ^ kFastTag, s) with
-///   alias tables, so the data depend on S0 only (not on W or the thread count). When the rows do
-///   not fit the budget (V = 100,000) and tau >= 0.05, rows are never built: with u_j the j-th
-///   double of the row's PCG64 stream (`advance(j)`, O(log V)), draw j uniformly and accept it
-///   with probability exp((u_j - 1) / tau) <= 1; accepted j follow softmax(u / tau) exactly, with
-///   1 / (tau (1 - e^{-1/tau})) tries on average (1.6 at tau = 1) and O(V) memory for n = 1.
+///   the policy's rows (FastSampling: alias tables), so the data depend on S0 only (not on W or the
+///   thread count). When the rows do not fit the budget (V = 100,000) and tau >= 0.05, rows are
+///   never built: with u_j the j-th double of the row's PCG64 stream (`advance(j)`, O(log V)), draw
+///   j uniformly and accept it with probability exp((u_j - 1) / tau) <= 1; accepted j follow
+///   softmax(u / tau) exactly, with 1 / (tau (1 - e^{-1/tau})) tries on average (1.6 at tau = 1)
+///   and O(V) memory for n = 1.
 /// Both modes split the work over `threads` std::threads; the output never depends on it.
 ///
 /// Memory: one row is V entries of 8 bytes. n = 1: V = 100 -> 80 KB, V = 1,000 -> 8 MB,
@@ -40,29 +42,13 @@
 #include "synthrl/core/generator.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
 #include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/row_store.hpp"
+#include "synthrl/synthetic/sampling.hpp"
 #include "synthrl/synthetic/softmax.hpp"
 
 namespace synthrl {
-
-/// Sampling policy: reproduce numpy's draws bit for bit (the reference data).
-struct ExactSampling {
-  static constexpr bool kExact = true;
-  static constexpr const char* kName = "exact";
-};
-/// Sampling policy: alias tables and `synthrl::Rng` streams, multi-threaded, fast.
-struct FastSampling {
-  static constexpr bool kExact = false;
-  static constexpr const char* kName = "fast";
-};
-
-template <class P>
-concept SamplingPolicy = requires {
-  { P::kExact } -> std::convertible_to<bool>;
-};
 
 /// Parameters of the Markov chain (defaults: the paper's main setting and the reference driver).
 struct MarkovChainConfig {
@@ -125,11 +111,13 @@ class ContextEntropy {
 }  // namespace detail
 
 /// n-step Markov chain token source.
-/// @tparam Policy  SamplingPolicy: `ExactSampling` (reference bits) or `FastSampling`
+/// @tparam Policy  SamplingPolicy: `ExactSampling` (reference bits), `FastSampling` or a user's
+///                 RowSampler (synthetic/sampling.hpp)
 template <SamplingPolicy Policy = ExactSampling>
 class MarkovChain {
   static constexpr std::uint64_t kFastTag = 0x6D61726B6F76ULL;  // "markov"
-  using Entry = std::conditional_t<Policy::kExact, double, AliasEntry>;
+  static constexpr bool kExact = kReferenceSampling<Policy>;
+  using Entry = RowEntry<Policy>;
 
   struct Builder {
     Index V;
@@ -138,13 +126,10 @@ class MarkovChain {
     void operator()(const std::int32_t* ctx, Index k, Entry* row) const {
       std::vector<double> p(static_cast<std::size_t>(V));
       detail::seeded_softmax_row(detail::ContextEntropy(ctx, k, S0).words(), V, tau, p.data());
-      if constexpr (Policy::kExact) {
+      if constexpr (kExact)
         detail::multinomial_conditionals(p.data(), row, V);
-      } else {
-        std::vector<double> scratch;
-        std::vector<std::int32_t> work;
-        build_alias(p.data(), V, row, scratch, work);
-      }
+      else
+        Policy::build(p.data(), V, row);
     }
   };
 
@@ -160,13 +145,12 @@ class MarkovChain {
     const std::uint64_t s0 = cfg_.seed;
     detail::seeded_softmax_row(std::span<const std::uint64_t>(&s0, 1), V, cfg_.temperature,
                                p0_.data());
-    cdf0_.resize(p0_.size());
-    detail::choice_cdf(p0_.data(), cdf0_.data(), V);
-    alias0_.resize(p0_.size());
-    std::vector<double> scratch;
-    std::vector<std::int32_t> work;
-    build_alias(p0_.data(), V, alias0_.data(), scratch, work);
-    if constexpr (!Policy::kExact) {
+    if constexpr (kExact) {
+      cdf0_.resize(p0_.size());
+      detail::choice_cdf(p0_.data(), cdf0_.data(), V);
+    } else {
+      row0_.resize(p0_.size());
+      Policy::build(p0_.data(), V, row0_.data());
       // Rejection sampling needs only each first-order context's seeded stream (48 B each).
       if (use_rejection() &&
           static_cast<double>(V) * sizeof(Pcg64) <= static_cast<double>(cfg_.cache_bytes)) {
@@ -196,7 +180,7 @@ class MarkovChain {
   }
   /// Bytes held by the transition rows (fast rejection mode: by the seeded row streams).
   std::size_t row_bytes() const {
-    if constexpr (!Policy::kExact)
+    if constexpr (!kExact)
       if (use_rejection()) return streams1_.size() * sizeof(Pcg64);
     return rows_.bytes();
   }
@@ -207,10 +191,10 @@ class MarkovChain {
     check_shape("MarkovChain::generate_iteration", "out", out, cfg_.batch, cfg_.length);
     require(itr >= 0, "MarkovChain::generate_iteration", "iteration", itr, ">= 0");
     const Index W = cfg_.streams, Bw = cfg_.batch / W;
-    const Index units = Policy::kExact ? W : (cfg_.batch + kGroup - 1) / kGroup;
+    const Index units = kExact ? W : (cfg_.batch + kGroup - 1) / kGroup;
     auto work = [&](int thread) {
       for (Index u = thread; u < units; u += cfg_.threads) {
-        if constexpr (Policy::kExact) {
+        if constexpr (kExact) {
           exact_worker(itr, u, out, u * Bw, Bw, thread);
         } else {
           const Index r0 = u * kGroup, m = std::min(kGroup, cfg_.batch - r0);
@@ -271,20 +255,18 @@ class MarkovChain {
   // kGroup sequences s0.. of a dense first-order chain, interleaved; identical to
   // fast_sequence() on each of them.
   void fast_group(Index s0, Eigen::Ref<TokenMat>& out, Index row0, int thread) {
-    const Index L = cfg_.length;
-    const auto V = static_cast<std::uint64_t>(cfg_.states);
+    const Index L = cfg_.length, V = cfg_.states;
     Rng rng[kGroup];
     std::int32_t* x[kGroup];
     for (Index g = 0; g < kGroup; ++g) {
       rng[g] = Rng(cfg_.seed ^ kFastTag, static_cast<std::uint64_t>(s0 + g));
       x[g] = &out(row0 + g, 0);
-      x[g][0] = alias_draw(alias0_.data(), V, rng[g].bits());
+      x[g][0] = Policy::draw(row0_.data(), V, rng[g]);
     }
-    const AliasEntry* rows = rows_.get(x[0], 1, thread) - static_cast<Index>(x[0][0]) * cfg_.states;
+    const Entry* rows = rows_.get(x[0], 1, thread) - static_cast<Index>(x[0][0]) * V;
     for (Index i = 1; i < L; ++i)
       for (Index g = 0; g < kGroup; ++g)
-        x[g][i] =
-            alias_draw(rows + static_cast<Index>(x[g][i - 1]) * cfg_.states, V, rng[g].bits());
+        x[g][i] = Policy::draw(rows + static_cast<Index>(x[g][i - 1]) * V, V, rng[g]);
   }
 
   /// The row stream of context ctx[0..k): default_rng([c + 1 + S0 ...]) before any draw.
@@ -307,11 +289,10 @@ class MarkovChain {
   bool use_rejection() const { return !rows_.dense() && cfg_.temperature >= 0.05; }
 
   void fast_sequence(Index s, Eigen::Ref<TokenMat>& out, Index row, int thread) {
-    const Index L = cfg_.length, n = cfg_.order;
-    const auto V = static_cast<std::uint64_t>(cfg_.states);
+    const Index L = cfg_.length, n = cfg_.order, V = cfg_.states;
     Rng rng(cfg_.seed ^ kFastTag, static_cast<std::uint64_t>(s));
     std::int32_t* x = &out(row, 0);
-    x[0] = alias_draw(alias0_.data(), V, rng.bits());
+    x[0] = Policy::draw(row0_.data(), V, rng);
     if (use_rejection()) {
       for (Index i = 1; i < L; ++i) {
         const Index k = std::min(i, n);
@@ -323,23 +304,23 @@ class MarkovChain {
       return;
     }
     if (n == 1 && rows_.dense()) {
-      const AliasEntry* rows = rows_.get(x, 1, thread) - static_cast<Index>(x[0]) * cfg_.states;
+      const Entry* rows = rows_.get(x, 1, thread) - static_cast<Index>(x[0]) * V;
       for (Index i = 1; i < L; ++i)
-        x[i] = alias_draw(rows + static_cast<Index>(x[i - 1]) * cfg_.states, V, rng.bits());
+        x[i] = Policy::draw(rows + static_cast<Index>(x[i - 1]) * V, V, rng);
       return;
     }
     for (Index i = 1; i < L; ++i) {
       const Index k = std::min(i, n);
-      x[i] = alias_draw(rows_.get(x + i - k, k, thread), V, rng.bits());
+      x[i] = Policy::draw(rows_.get(x + i - k, k, thread), V, rng);
     }
   }
 
   MarkovChainConfig cfg_;
   RowStore<Entry, Builder> rows_;
-  std::vector<double> p0_, cdf0_;   // (V,)
-  std::vector<AliasEntry> alias0_;  // (V,)
-  std::vector<Pcg64> streams1_;     // (V,) fast rejection mode: seeded row streams, n = 1
-  TokenMat buffer_;                 // (B, L) current iteration for next()
+  std::vector<double> p0_, cdf0_;  // (V,)
+  std::vector<Entry> row0_;        // (V,) row samplers: the row of P0
+  std::vector<Pcg64> streams1_;    // (V,) fast rejection mode: seeded row streams, n = 1
+  TokenMat buffer_;                // (B, L) current iteration for next()
   Index buffered_ = -1, position_ = 0;
 };
 

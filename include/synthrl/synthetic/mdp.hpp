@@ -14,7 +14,8 @@
 ///   choice(n, p) = searchsorted(cdf, U, 'right'), cdf = cumsum(float64(p)) / cdf[-1], one U.
 ///   Rows are cached as float64 cdfs; each reseed computes only the MT words the two draws need
 ///   (core/mt19937.hpp, lazy first block).
-/// Fast sampling: the same rows as alias tables, trajectory j drawing from Rng(seed ^ tag, j).
+/// Row samplers (FastSampling: alias tables, or a user's policy, synthetic/sampling.hpp): the same
+/// rows in the policy's form, trajectory j drawing from Rng(seed ^ tag, j).
 ///
 /// Memory: policy rows S*A*8 bytes, transition rows S*A*S*8 bytes (S = A = 100: 8 MB), kept
 /// within `cache_bytes`; larger tables become per-thread caches of visited rows.
@@ -29,12 +30,12 @@
 #include "synthrl/core/random_state.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
-#include "synthrl/synthetic/alias_table.hpp"
 #include "synthrl/synthetic/detail/mt_prefix.hpp"
 #include "synthrl/synthetic/detail/numpy_draws.hpp"
 #include "synthrl/synthetic/detail/threads.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/synthetic/row_store.hpp"
+#include "synthrl/synthetic/sampling.hpp"
 #include "synthrl/synthetic/softmax.hpp"
 
 namespace synthrl {
@@ -108,11 +109,13 @@ inline void mdp_row_cdf(std::uint32_t seed, Index n, double tau, double* cdf, co
 }  // namespace detail
 
 /// Synthetic MDP transition source.
-/// @tparam Policy  SamplingPolicy: `ExactSampling` (reference bits) or `FastSampling`
+/// @tparam Policy  SamplingPolicy: `ExactSampling` (reference bits), `FastSampling` or a user's
+///                 RowSampler (synthetic/sampling.hpp)
 template <SamplingPolicy Policy = ExactSampling>
 class SyntheticMdp {
   static constexpr std::uint64_t kFastTag = 0x6D6470ULL;  // "mdp"
-  using Entry = std::conditional_t<Policy::kExact, double, AliasEntry>;
+  static constexpr bool kExact = kReferenceSampling<Policy>;
+  using Entry = RowEntry<Policy>;
 
   struct Builder {
     Index n;           // row length
@@ -123,7 +126,7 @@ class SyntheticMdp {
     void operator()(const std::int32_t* ctx, Index, Entry* row) const {
       const Index id = ctx[0];
       const auto seed = static_cast<std::uint32_t>(mult_s * (id / div) + mult_a * (id % div));
-      if constexpr (Policy::kExact) {
+      if constexpr (kExact) {
         detail::mdp_row_cdf(seed, n, tau, row, "SyntheticMdp::row");
       } else {
         std::vector<double> cdf(static_cast<std::size_t>(n)), p(cdf.size());
@@ -131,9 +134,7 @@ class SyntheticMdp {
         for (Index j = 0; j < n; ++j)
           p[static_cast<std::size_t>(j)] =
               cdf[static_cast<std::size_t>(j)] - (j ? cdf[static_cast<std::size_t>(j - 1)] : 0.0);
-        std::vector<double> scratch;
-        std::vector<std::int32_t> work;
-        build_alias(p.data(), n, row, scratch, work);
+        Policy::build(p.data(), n, row);
       }
     }
   };
@@ -250,7 +251,7 @@ class SyntheticMdp {
     const bool upi = std::isinf(cfg_.policy_temperature);
     const bool utr = std::isinf(cfg_.transition_temperature);
     std::int32_t s = start_state(j);
-    if constexpr (Policy::kExact) {
+    if constexpr (kExact) {
       // The draws depend only on (j, t): all uniforms of the trajectory first (batched).
       std::vector<std::uint32_t> seeds(static_cast<std::size_t>(2 * T));
       std::vector<double> u(seeds.size());
@@ -291,13 +292,11 @@ class SyntheticMdp {
         std::int32_t ctx = s;
         const std::int32_t a =
             upi ? static_cast<std::int32_t>(rng.below(static_cast<std::uint64_t>(nA)))
-                : alias_draw(policy_.get(&ctx, 1, thread), static_cast<std::uint64_t>(nA),
-                             rng.bits());
+                : Policy::draw(policy_.get(&ctx, 1, thread), nA, rng);
         ctx = static_cast<std::int32_t>(Index{s} * nA + a);
         const std::int32_t s2 =
             utr ? static_cast<std::int32_t>(rng.below(static_cast<std::uint64_t>(nS)))
-                : alias_draw(transition_.get(&ctx, 1, thread), static_cast<std::uint64_t>(nS),
-                             rng.bits());
+                : Policy::draw(transition_.get(&ctx, 1, thread), nS, rng);
         S[t] = s;
         A[t] = a;
         S2[t] = s2;

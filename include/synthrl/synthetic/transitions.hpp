@@ -14,7 +14,9 @@
 ///                      pairs, target vector concat(S_vec[s2], A_vec[a2])
 
 #include <cstdint>
+#include <limits>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "synthrl/core/check.hpp"
@@ -22,7 +24,7 @@
 #include "synthrl/core/rng.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/synthetic/concepts.hpp"
-#include "synthrl/synthetic/markov_chain.hpp"
+#include "synthrl/synthetic/sampling.hpp"
 
 namespace synthrl {
 
@@ -115,7 +117,7 @@ class IidTransitions {
     s_.resize(N);
     a_.resize(N);
     s2_.resize(N);
-    if constexpr (Policy::kExact) {
+    if constexpr (kReferenceSampling<Policy>) {
       np::RandomState rs(cfg.seed);
       std::vector<std::int64_t> tmp(N);
       rs.randint(cfg.states, tmp.data(), cfg.count);
