@@ -31,11 +31,12 @@ def ranges(pred):
 def table(name, rs):
     lines = [f"inline constexpr CodeRange {name}[] = {{"]
     row = []
-    for lo, hi in rs:
-        row.append(f"{{0x{lo:X}, 0x{hi:X}}}")
-        if len(row) == 6:
+    for lo, hi in rs:  # rows of up to 100 columns
+        cell = f"{{0x{lo:X}, 0x{hi:X}}}"
+        if row and len("    " + ", ".join(row + [cell]) + ",") > 100:
             lines.append("    " + ", ".join(row) + ",")
             row = []
+        row.append(cell)
     if row:
         lines.append("    " + ", ".join(row) + ",")
     lines.append("};")
