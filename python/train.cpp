@@ -1,6 +1,6 @@
 // The CQL and DT trainers with their pre-training objectives, composed from the headers as the
-// `synthrl` program composes them (apps/synthrl/cmd_cql.cpp, algo/cql/run.hpp,
-// algo/dt/train_run.hpp, algo/dt/pretrain_run.hpp), so the same settings give the same numbers.
+// `synthrl` program composes them (apps/synthrl/cmd_cql.cpp, run/cql.hpp,
+// run/dt.hpp, run/pretrain_gpt.hpp), so the same settings give the same numbers.
 // Updates and evaluations run without the GIL.
 #include <cmath>
 #include <memory>
@@ -9,13 +9,14 @@
 #include "common.hpp"
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/synthetic/transitions.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
-#include "synthrl/algo/cql/run.hpp"
-#include "synthrl/algo/dt/pretrain_run.hpp"
-#include "synthrl/algo/dt/train_run.hpp"
+#include "synthrl/run/cql.hpp"
+#include "synthrl/run/dt.hpp"
+#include "synthrl/run/pretrain_gpt.hpp"
 #endif
 
 namespace synthrl::python {
@@ -223,7 +224,7 @@ struct PyCqlPretrainer {
         s2(std::move(s2_)),
         tables(S, A, c.obs_dim, c.act_dim, 0),
         cfg(c),
-        init_rng(c.seed, 1),  // the stream `train cql` initialises its critics from
+        init_rng(c.seed, streams::kCqlInit),  // the stream `train cql` initialises its critics from
         agent(cfg, init_rng),
         pre(agent.critic(0), agent.critic(1), agent.q_optimizer(),
             IndexedTransitions{span_of(s), span_of(a), span_of(s2), &tables.states(),
@@ -300,13 +301,13 @@ void bind_cql_pretrainer(py::module_& m) {
           "save",
           [](PyCqlPretrainer& p, const std::string& path) {
             CheckpointWriter w(path);
-            w.add_module("qf1", p.agent.critic(0));
-            w.add_module("qf2", p.agent.critic(1));
-            w.add_optimizer("qf_opt", p.agent.q_optimizer());
-            w.add_rng("rng", p.pre.rng());
-            w.set_counter("update", p.pre.updates());
-            w.set_attr("config", p.cfg.to_json().dump());
-            w.set_attr("kind", "cql_pretrain");
+            w.add_module(ckpt::kCritic1, p.agent.critic(0));
+            w.add_module(ckpt::kCritic2, p.agent.critic(1));
+            w.add_optimizer(ckpt::kCriticOptimizer, p.agent.q_optimizer());
+            w.add_rng(ckpt::kRng, p.pre.rng());
+            w.set_counter(ckpt::kUpdate, p.pre.updates());
+            w.set_attr(ckpt::kConfig, p.cfg.to_json().dump());
+            w.set_attr(ckpt::kKind, ckpt::kKindCqlPretrain);
             w.commit();
           },
           py::arg("path"),
@@ -316,11 +317,11 @@ void bind_cql_pretrainer(py::module_& m) {
           "load",
           [](PyCqlPretrainer& p, const std::string& path) {
             CheckpointReader r(path);
-            r.load_module("qf1", p.agent.critic(0));
-            r.load_module("qf2", p.agent.critic(1));
-            r.load_optimizer("qf_opt", p.agent.q_optimizer());
-            r.load_rng("rng", p.pre.rng());
-            p.pre.set_updates(r.counter("update"));
+            r.load_module(ckpt::kCritic1, p.agent.critic(0));
+            r.load_module(ckpt::kCritic2, p.agent.critic(1));
+            r.load_optimizer(ckpt::kCriticOptimizer, p.agent.q_optimizer());
+            r.load_rng(ckpt::kRng, p.pre.rng());
+            p.pre.set_updates(r.counter(ckpt::kUpdate));
           },
           py::arg("path"), "Restores what save() wrote (resume).")
 #endif
@@ -358,25 +359,25 @@ struct DtCoreOf final : DtCore {
   void save(const std::string& path, const std::string& config,
             const std::vector<std::pair<std::string, std::string>>& attrs) override {
     CheckpointWriter w(path);
-    w.add_module("model", model);
-    w.add_optimizer("optimizer", opt);
-    w.add_rng("dropout_rng", trainer.dropout_rng());
-    w.set_counter("update", trainer.updates());
-    w.set_attr("config", config);
+    w.add_module(ckpt::kModel, model);
+    w.add_optimizer(ckpt::kOptimizer, opt);
+    w.add_rng(ckpt::kDropoutRng, trainer.dropout_rng());
+    w.set_counter(ckpt::kUpdate, trainer.updates());
+    w.set_attr(ckpt::kConfig, config);
     for (const auto& [k, v] : attrs) w.set_attr(k, v);
     w.commit();
   }
   void load(const std::string& path) override {
     CheckpointReader r(path);
-    r.load_module("model", model);
-    r.load_optimizer("optimizer", opt);
-    r.load_rng("dropout_rng", trainer.dropout_rng());
+    r.load_module(ckpt::kModel, model);
+    r.load_optimizer(ckpt::kOptimizer, opt);
+    r.load_rng(ckpt::kDropoutRng, trainer.dropout_rng());
   }
   std::int64_t updates() const override { return trainer.updates(); }
   double last_grad_norm() const override { return trainer.last_grad_norm(); }
 };
 
-/// A DT fine-tuning run without its run directory (algo/dt/train_run.hpp composes the same).
+/// A DT fine-tuning run without its run directory (run/dt.hpp composes the same).
 struct PyDt {
   DtTrajectories<float> data;
   std::unique_ptr<DtCore> core;
@@ -410,12 +411,12 @@ std::unique_ptr<PyDt> make_dt(const Dataset& full, const AnyEnv& env,
     require(act_scale(j) > 0 && std::abs(env.action_low()(j) + act_scale(j)) < 1e-12, kWhere,
             "action bounds", env.action_low()(j), "symmetric around 0");
   out->data = detail::dt_data_from(ds, out->rtg_scale, act_scale);
-  Rng init_rng(tc.seed, 13);
+  Rng init_rng(tc.seed, streams::kDtInit);
   if (init && !init->empty()) {
     CheckpointReader r(*init);
     const GptLmConfig lc = read_lm_config(r);
     GptLm<float> lm(lc, init_rng);
-    r.load_module("model", lm);
+    r.load_module(ckpt::kModel, lm);
     DtModelConfig mc = dt_config_from_lm(lc, env.obs_dim(), env.act_dim());
     mc.gpt.resid_pdrop = dropout;
     require(out->data.max_length() <= mc.max_timestep && env.max_steps() <= mc.max_timestep, kWhere,
@@ -466,7 +467,7 @@ void bind_dt(py::module_& m) {
   add_config_methods(c);
 
   py::class_<PyDt>(m, "DtTrainer",
-                   "Decision Transformer fine-tuning (algo/dt/train_run.hpp without the run "
+                   "Decision Transformer fine-tuning (run/dt.hpp without the run "
                    "directory), as `synthrl train dt`: the baseline DT, or with init= the "
                    "transferred pre-trained GPT.")
       .def(py::init(&make_dt), py::arg("dataset"), py::arg("env"), py::arg("config") = py::none(),
@@ -562,7 +563,7 @@ struct PyGpt {
   PyGpt(const GptLmConfig& l, const NextTokenConfig& o, const LrSchedule& schedule)
       : lmc(l),
         oc(o),
-        init_rng(o.seed, 11),
+        init_rng(o.seed, streams::kGptInit),
         lm(lmc, init_rng),
         opt(make_pretrain_optimizer(lm, oc)),
         trainer(lm, opt, oc, schedule) {}
@@ -653,12 +654,12 @@ void bind_gpt(py::module_& m) {
           "save",
           [](PyGpt& g, const std::string& path) {
             CheckpointWriter w(path);
-            w.add_module("model", g.lm);
-            w.add_optimizer("optimizer", g.opt);
-            w.add_rng("dropout_rng", g.trainer.dropout_rng());
-            w.set_counter("update", g.trainer.updates());
+            w.add_module(ckpt::kModel, g.lm);
+            w.add_optimizer(ckpt::kOptimizer, g.opt);
+            w.add_rng(ckpt::kDropoutRng, g.trainer.dropout_rng());
+            w.set_counter(ckpt::kUpdate, g.trainer.updates());
             write_lm_config(w, g.lmc);
-            w.set_attr("config", "{\"algorithm\": \"gpt\"}");
+            w.set_attr(ckpt::kConfig, "{\"algorithm\": \"gpt\"}");
             w.commit();
           },
           py::arg("path"),
@@ -672,9 +673,9 @@ void bind_gpt(py::module_& m) {
               fail<InvalidArgument>("GptPretrainer::load", "checkpoint vocab/positions",
                                     shape_str(stored.vocab, stored.positions),
                                     shape_str(g.lmc.vocab, g.lmc.positions));
-            r.load_module("model", g.lm);
-            r.load_optimizer("optimizer", g.opt);
-            r.load_rng("dropout_rng", g.trainer.dropout_rng());
+            r.load_module(ckpt::kModel, g.lm);
+            r.load_optimizer(ckpt::kOptimizer, g.opt);
+            r.load_rng(ckpt::kDropoutRng, g.trainer.dropout_rng());
           },
           py::arg("path"), "Restores what save() (or `synthrl pretrain gpt`) wrote.");
 }

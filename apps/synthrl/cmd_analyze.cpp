@@ -25,11 +25,11 @@
 #include "synthrl/core/error.hpp"
 #include "synthrl/eval/similarity.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
-#include "checkpoint_models.hpp"
 #include "gnuplot.hpp"
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/data/format.hpp"
 #include "synthrl/io/atomic_file.hpp"
+#include "synthrl/run/load_run.hpp"
 #endif
 
 namespace {
@@ -49,9 +49,6 @@ struct Row {
 };
 
 #ifdef SYNTHRL_HAVE_HDF5
-using app::CkptInfo;
-using app::CkptKind;
-
 // Every parameter of the named modules of a CQL learner, as "<module>.<param>".
 std::vector<ParamRef<float>> cql_params(CqlLearner<float>& L,
                                         const std::vector<std::string>& scope) {
@@ -227,53 +224,54 @@ void add_features(Analysis& out, const std::map<std::string, double>& f) {
 }
 
 Analysis analyze(const AnalyzeArgs& a) {
-  const CkptInfo after = app::inspect_checkpoint(app::checkpoint_file(a.after, "--after"));
+  const RunCheckpoint after = load_run(a.after, "--after");
   const bool init = a.before == "init";
-  CkptInfo before;
-  if (!init) before = app::inspect_checkpoint(app::checkpoint_file(a.before, "--before"));
+  RunCheckpoint before;
+  if (!init) before = load_run(a.before, "--before");
   Analysis out;
   const bool features = !a.dataset.empty();
-  if (after.kind == CkptKind::kCql) {
+  if (after.kind == RunKind::kCql) {
     out.kind = "cql";
-    const CqlConfig cfg = app::cql_config_of(after);
-    auto A = app::fresh_cql(cfg);
-    app::load_cql_modules(after, *A);
-    auto B = app::fresh_cql(cfg);
+    const CqlConfig cfg = cql_config_of(after);
+    auto A = fresh_cql(cfg);
+    load_cql_modules(after, *A);
+    auto B = fresh_cql(cfg);
     std::vector<std::string> scope{"qf1", "qf2", "policy"};
     if (!init) {
-      if (before.kind != CkptKind::kCql && before.kind != CkptKind::kCqlPretrain)
-        fail<InvalidArgument>("analyze", "--before kind", app::kind_name(before.kind),
+      if (before.kind != RunKind::kCql && before.kind != RunKind::kCqlPretrain)
+        fail<InvalidArgument>("analyze", "--before kind", run_kind_name(before.kind),
                               "cql, cql_pretrain or init (the --after run is CQL)");
-      app::load_cql_modules(before, *B);
-      if (before.kind == CkptKind::kCqlPretrain) scope = {"qf1", "qf2"};
+      load_cql_modules(before, *B);
+      if (before.kind == RunKind::kCqlPretrain) scope = {"qf1", "qf2"};
     } else {
-      app::use_pretraining_init_critics(after, *B);
+      use_pretraining_init_critics(after, *B);
     }
     fill_weights(out, cql_params(*B, scope), cql_params(*A, scope), a.group, false);
     if (features) {
-      const std::string env = a.env.empty() ? after.config.value("env", "") : a.env;
+      const std::string env =
+          a.env.empty() ? config_value_or<std::string>(after, "env", "") : a.env;
       add_features(out,
                    cql_features(*B, *A, cfg, scope, a.dataset, env, a.samples, out.feature_rows));
     }
     return out;
   }
-  if (after.kind != CkptKind::kDt)
-    fail<InvalidArgument>("analyze", "--after kind", app::kind_name(after.kind),
+  if (after.kind != RunKind::kDt)
+    fail<InvalidArgument>("analyze", "--after kind", run_kind_name(after.kind),
                           "a fine-tuning run (train cql or train dt)");
   out.kind = "dt";
-  app::AnyDt A = app::load_dt(after);
-  app::AnyDt B = [&]() -> app::AnyDt {
-    if (init) return app::fresh_dt(after, "", app::DtStart::kRandomInit);
-    if (before.kind == CkptKind::kGptPretrain)
-      return app::fresh_dt(after, before.path, app::DtStart::kPretrained);
-    if (before.kind == CkptKind::kDt) return app::load_dt(before);
-    fail<InvalidArgument>("analyze", "--before kind", app::kind_name(before.kind),
+  AnyDt A = load_dt(after);
+  AnyDt B = [&]() -> AnyDt {
+    if (init) return fresh_dt(after, "", DtStart::kRandomInit);
+    if (before.kind == RunKind::kGptPretrain)
+      return fresh_dt(after, before.path, DtStart::kPretrained);
+    if (before.kind == RunKind::kDt) return load_dt(before);
+    fail<InvalidArgument>("analyze", "--before kind", run_kind_name(before.kind),
                           "dt, gpt_pretrain or init (the --after run is DT)");
   }();
   std::vector<ParamRef<float>> pa, pb;
   std::visit([&](auto& m) { pa = collect_params<float>(*m); }, A);
   std::visit([&](auto& m) { pb = collect_params<float>(*m); }, B);
-  if (!init && before.kind == CkptKind::kGptPretrain) {
+  if (!init && before.kind == RunKind::kGptPretrain) {
     // Only what pre-training produced: the transformer and wpe (now the timestep table).
     std::erase_if(pb, [](const ParamRef<float>& p) {
       return p.name.rfind("transformer.", 0) != 0 && p.name.rfind("embed_timestep.", 0) != 0;
@@ -281,8 +279,8 @@ Analysis analyze(const AnalyzeArgs& a) {
   }
   fill_weights(out, pb, pa, a.group, true);
   if (features) {
-    const DtTrajectories<float> data = app::dt_trajectories(after, a.dataset);
-    const Index K = app::config_value<Index>(after, "context");
+    const DtTrajectories<float> data = dt_trajectories(after, a.dataset);
+    const Index K = config_value<Index>(after, "context");
     std::visit(
         [&](auto& mb, auto& ma) {
           add_features(out, dt_feature_cosines(*mb, *ma, data, K, a.samples));

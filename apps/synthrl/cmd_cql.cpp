@@ -1,8 +1,7 @@
 // `synthrl pretrain cql` and `synthrl train cql` (docs/cli.md): forward-dynamics pre-training of
 // the CQL critics on synthetic transitions, and SAC+CQL on an offline dataset with evaluation in
-// the environment. Thin layer over include/synthrl/algo/{cql,pretrain}/.
+// the environment. Thin layer over include/synthrl/run/{pretrain_cql,cql}.hpp.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -15,18 +14,15 @@
 #include "fraction_arg.hpp"
 #include "parents.hpp"
 #include "synthrl/algo/cql/config.hpp"
-#include "synthrl/algo/cql/learner.hpp"
-#include "synthrl/algo/pretrain/forward_dynamics.hpp"
 #include "synthrl/core/error.hpp"
 #include "synthrl/env/registry.hpp"
-#include "synthrl/io/progress.hpp"
 #include "synthrl/io/run_dir.hpp"
 #include "synthrl/synthetic/csv_io.hpp"
 #include "synthrl/synthetic/transitions.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
-#include "synthrl/algo/cql/run.hpp"
 #include "synthrl/data/format.hpp"
-#include "synthrl/io/checkpoint.hpp"
+#include "synthrl/run/cql.hpp"
+#include "synthrl/run/pretrain_cql.hpp"
 #include "synthrl/synthetic/hdf5_io.hpp"
 #endif
 
@@ -147,94 +143,26 @@ void run_pretrain(const PretrainOpts& o, const synthrl::app::Context& ctx) {
   check_hidden_weights(cmd, cfg.obs_dim + cfg.act_dim, o.hidden, cfg.critic_hidden);
   const synthrl::IndexTables tables(S, A, cfg.obs_dim, cfg.act_dim, 0);
 
-  synthrl::RunDir run(o.out, o.resume);
-  run.check_not_inputs(cmd, {{"--data", o.data}});
-  synthrl::Rng init_rng(cfg.seed, 1);  // the same stream `train cql` initialises critics from
-  synthrl::CqlLearner<float> agent(cfg, init_rng);
-  synthrl::ForwardDynamicsConfig pc;
-  pc.batch = o.batch;
-  pc.updates = o.updates;
-  pc.seed = o.seed;
-  pc.threads = std::min(o.threads, 2);
-  synthrl::IndexedTransitions data{td.states, td.actions, td.next_states, &tables.states(),
-                                   &tables.actions()};
-  synthrl::ForwardDynamicsPretrainer<float> pre(agent.critic(0), agent.critic(1),
-                                                agent.q_optimizer(), data, pc);
-  synthrl::JsonObject config = cfg.to_json();
-  config.set("algorithm", "cql_forward_dynamics")
-      .set("data", o.data)
-      .set("env", o.env)
-      .set("states", static_cast<std::int64_t>(S))
-      .set("actions", static_cast<std::int64_t>(A))
-      .set("transitions", static_cast<std::int64_t>(td.states.size()))
-      .set("pretrain_updates", o.updates)
-      .set("pretrain_batch", static_cast<std::int64_t>(o.batch))
-      .set("version", synthrl::kVersion);
-  const auto ckpt = run.checkpoint_path();
-  auto save = [&] {
-    synthrl::CheckpointWriter w(ckpt.string());
-    w.add_module("qf1", agent.critic(0));
-    w.add_module("qf2", agent.critic(1));
-    w.add_optimizer("qf_opt", agent.q_optimizer());
-    w.add_rng("rng", pre.rng());
-    w.set_counter("update", pre.updates());
-    w.set_attr("config", config.dump());
-    w.set_attr("kind", "cql_pretrain");
-    w.commit();
-  };
-  if (o.resume && std::filesystem::exists(ckpt)) {
-    synthrl::CheckpointReader r(ckpt.string());
-    r.load_module("qf1", agent.critic(0));
-    r.load_module("qf2", agent.critic(1));
-    r.load_optimizer("qf_opt", agent.q_optimizer());
-    r.load_rng("rng", pre.rng());
-    pre.set_updates(r.counter("update", 0, synthrl::kMaxCheckpointUpdates));
-    run.truncate_after(pre.updates());
-  } else {
-    run.write_config(config);
-    save();  // the first checkpoint comes before the first progress row
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  const double base = run.rows().empty() ? 0.0 : run.rows().back().seconds;
-  auto secs = [&] {
-    return base + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  synthrl::ProgressBar bar("pretrain cql", o.updates, !ctx.quiet);
-  double acc = 0;
-  std::int64_t n = 0;
-  while (pre.updates() < o.updates) {
-    acc += pre.step();
-    ++n;
-    if (pre.updates() % o.log_every == 0 || pre.updates() == o.updates) {
-      synthrl::ProgressRow row;
-      row.update = pre.updates();
-      row.seconds = secs();
-      row.values.emplace_back("loss", acc / static_cast<double>(n));
-      bar.update(pre.updates(), "loss " + std::to_string(acc / static_cast<double>(n)));
-      acc = 0;
-      n = 0;
-      run.append(std::move(row));
-      if (pre.updates() == o.updates) synthrl::reset_q_head_steps(agent.q_optimizer());
-      save();
-    }
-  }
-  bar.finish();
-  // Pre-training has no evaluations, so no final/best scores: like `pretrain gpt`, the summary
-  // reports the loss of the last progress row.
-  synthrl::JsonObject summary;
-  summary.set("algorithm", "cql_forward_dynamics")
-      .set("seed", o.seed)
-      .set("final_loss",
-           run.rows().empty() ? std::nan("") : synthrl::RunDir::value(run.rows().back(), "loss"))
-      .set("updates", pre.updates())
-      .set("seconds", secs());
-  synthrl::write_file_atomic(run.summary_path().string(), summary.dump(2) + "\n");
+  synthrl::CqlPretrainOptions po;
+  po.data = o.data;
+  po.env = o.env;
+  po.out = o.out;
+  po.resume = o.resume;
+  po.quiet = ctx.quiet;
+  po.updates = o.updates;
+  po.log_every = o.log_every;
+  po.batch = o.batch;
+  const synthrl::CqlPretrainResult r =
+      synthrl::run_pretrain_cql(cfg,
+                                synthrl::IndexedTransitions{td.states, td.actions, td.next_states,
+                                                            &tables.states(), &tables.actions()},
+                                po);
   nlohmann::json j;
   j["run_dir"] = o.out;
-  j["updates"] = pre.updates();
-  j["final_loss"] = run.rows().empty() ? 0.0 : run.final_of("loss");
-  j["seconds"] = secs();
-  j["updates_per_second"] = secs() > 0 ? static_cast<double>(o.updates) / secs() : 0.0;
+  j["updates"] = r.updates;
+  j["final_loss"] = r.final_loss;
+  j["seconds"] = r.seconds;
+  j["updates_per_second"] = r.seconds > 0 ? static_cast<double>(o.updates) / r.seconds : 0.0;
   ctx.emit(j);
 }
 
@@ -258,7 +186,7 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   if (o.init.empty() && o.keep_optimizer) bad(cmd, "--keep-optimizer", "set", "--init as well");
   std::string init = o.init;
   if (!init.empty() && std::filesystem::is_directory(init))
-    init = (std::filesystem::path(init) / "checkpoint.h5").string();
+    init = (std::filesystem::path(init) / synthrl::kCheckpointFile).string();
   if (!init.empty() && !std::filesystem::exists(init))
     bad(cmd, "--init", "'" + o.init + "'", "an existing checkpoint");
   if (!(o.data_fraction > 0.0 && o.data_fraction <= 1.0))
@@ -289,10 +217,7 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
   ro.fraction_mode = mode;
   ro.episodes =
       by_transition ? 0 : static_cast<std::int64_t>(ds.episodes().size());  // 0: not recorded
-  auto bar = std::make_shared<synthrl::ProgressBar>("train cql", o.updates, !ctx.quiet);
-  ro.on_eval = [bar](std::int64_t u, double score) {
-    bar->update(u, "score " + std::to_string(score));
-  };
+  ro.quiet = ctx.quiet;
   synthrl::JsonObject summary;
   try {
     summary = synthrl::run_cql<float>(cfg, data, env, run, ro);
@@ -300,7 +225,6 @@ void run_train(const TrainOpts& o, const synthrl::app::Context& ctx) {
     throw synthrl::NumericalError(std::string(e.what()) + "; the last good checkpoint is " +
                                   run.checkpoint_path().string());
   }
-  bar->finish();
   std::cout << summary.dump() << std::endl;
 }
 #endif

@@ -1,6 +1,6 @@
 // `synthrl pretrain gpt` (next-token pre-training of the GPT LM on synthetic tokens) and
 // `synthrl train dt` (Decision Transformer fine-tuning, optionally from a GPT checkpoint).
-// Thin layer over algo/dt/pretrain_run.hpp and algo/dt/train_run.hpp.
+// Thin layer over run/pretrain_gpt.hpp and run/dt.hpp.
 #include <cmath>
 #include <limits>
 #include <string>
@@ -11,8 +11,8 @@
 #include "synthrl/core/check.hpp"
 
 #ifdef SYNTHRL_HAVE_HDF5
-#include "synthrl/algo/dt/pretrain_run.hpp"
-#include "synthrl/algo/dt/train_run.hpp"
+#include "synthrl/run/dt.hpp"
+#include "synthrl/run/pretrain_gpt.hpp"
 #endif
 
 namespace {

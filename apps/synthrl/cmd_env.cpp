@@ -44,8 +44,8 @@ void rollout(const RolloutArgs& a, const app::Context& ctx) {
   std::string kind = a.policy == "random" || a.policy == "scripted" ? a.policy : "ars";
 #ifdef SYNTHRL_HAVE_HDF5
   const auto ckpt = app::policy_checkpoint(a.policy);
-  if (ckpt) kind = app::kind_name(ckpt->kind);
-  if (ckpt && ckpt->kind == app::CkptKind::kDt) {
+  if (ckpt) kind = run_kind_name(ckpt->kind);
+  if (ckpt && ckpt->kind == RunKind::kDt) {
     // Return-conditioned episodes need the history, so evaluate_dt drives the whole episode;
     // an episode shorter than the horizon ended by termination.
     app::DtPolicy dt = app::dt_policy(*ckpt, env, a.dataset);

@@ -15,8 +15,8 @@
 #include "synthrl/algo/ars/linear_policy.hpp"
 #include "synthrl/env/registry.hpp"
 #ifdef SYNTHRL_HAVE_HDF5
-#include "checkpoint_models.hpp"
 #include "synthrl/algo/dt/evaluate.hpp"
+#include "synthrl/run/load_run.hpp"
 #endif
 
 namespace synthrl::app {
@@ -30,24 +30,24 @@ inline constexpr const char* kPolicyChoices =
 /// checkpoint.h5 or a checkpoint file).
 /// A run directory's checkpoint is read as one, so that damage is the DataError or IoError
 /// naming it (exit 1), not an unknown --policy; a file is one only if it reads as a checkpoint.
-inline std::optional<CkptInfo> policy_checkpoint(const std::string& spec) {
+inline std::optional<RunCheckpoint> policy_checkpoint(const std::string& spec) {
   const std::filesystem::path p(spec);
-  if (std::filesystem::is_directory(p) && std::filesystem::is_regular_file(p / "checkpoint.h5"))
-    return inspect_checkpoint((p / "checkpoint.h5").string());
+  if (std::filesystem::is_directory(p) && std::filesystem::is_regular_file(p / kCheckpointFile))
+    return inspect_checkpoint((p / kCheckpointFile).string());
   if (!is_checkpoint_file(p.string())) return std::nullopt;
   return inspect_checkpoint(p.string());
 }
 
 /// The run's environment must be `env` (InvalidArgument otherwise).
-inline void require_policy_env(const CkptInfo& c, const AnyEnv& env) {
-  const std::string run_env = c.config.value("env", "");
+inline void require_policy_env(const RunCheckpoint& c, const AnyEnv& env) {
+  const std::string run_env = config_value_or<std::string>(c, "env", "");
   if (run_env.empty() || resolve_env_name(run_env) != env.info().name)
     fail<InvalidArgument>("--policy", "policy environment", run_env.empty() ? "unknown" : run_env,
                           env.info().name);
 }
 
 /// The deterministic actor of a CQL run as a policy of `env`.
-inline AnyPolicy cql_policy(const CkptInfo& c, const AnyEnv& env) {
+inline AnyPolicy cql_policy(const RunCheckpoint& c, const AnyEnv& env) {
   require_policy_env(c, env);
   const CqlConfig cfg = cql_config_of(c);
   if (cfg.obs_dim != env.obs_dim() || cfg.act_dim != env.act_dim())
@@ -87,7 +87,7 @@ struct DtPolicy {
 };
 
 /// Loads a DT run (statistics from `dataset`, or the dataset recorded in the run).
-inline DtPolicy dt_policy(const CkptInfo& c, const AnyEnv& env, const std::string& dataset) {
+inline DtPolicy dt_policy(const RunCheckpoint& c, const AnyEnv& env, const std::string& dataset) {
   require_policy_env(c, env);
   DtPolicy p;
   p.model = load_dt(c);
@@ -120,8 +120,8 @@ inline AnyPolicy make_policy_arg(const std::string& spec, const AnyEnv& env, dou
   }
 #ifdef SYNTHRL_HAVE_HDF5
   if (const auto c = policy_checkpoint(spec)) {
-    if (c->kind == CkptKind::kCql) return cql_policy(*c, env);
-    fail<InvalidArgument>("--policy", "checkpoint kind", kind_name(c->kind),
+    if (c->kind == RunKind::kCql) return cql_policy(*c, env);
+    fail<InvalidArgument>("--policy", "checkpoint kind", run_kind_name(c->kind),
                           "a train cql or train dt run (pre-training checkpoints have no policy)");
   }
 #endif

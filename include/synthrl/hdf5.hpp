@@ -6,11 +6,13 @@
 
 #include "synthrl/synthrl.hpp"
 
-#include "synthrl/algo/cql/run.hpp"
-#include "synthrl/algo/dt/pretrain_run.hpp"
-#include "synthrl/algo/dt/train_run.hpp"
 #include "synthrl/data/d4rl.hpp"
 #include "synthrl/data/minari.hpp"
 #include "synthrl/io/checkpoint.hpp"
 #include "synthrl/io/run_dir.hpp"
+#include "synthrl/run/cql.hpp"
+#include "synthrl/run/dt.hpp"
+#include "synthrl/run/load_run.hpp"
+#include "synthrl/run/pretrain_cql.hpp"
+#include "synthrl/run/pretrain_gpt.hpp"
 #include "synthrl/synthetic/hdf5_io.hpp"

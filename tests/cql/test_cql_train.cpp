@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "pendulum_data.hpp"
-#include "synthrl/algo/cql/run.hpp"
 #include "synthrl/algo/pretrain/forward_dynamics.hpp"
 #include "synthrl/collect/collect.hpp"
 #include "synthrl/env/registry.hpp"
+#include "synthrl/run/cql.hpp"
 
 using namespace synthrl;
 namespace fs = std::filesystem;

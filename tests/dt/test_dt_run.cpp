@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "synthrl/algo/dt/pretrain_run.hpp"
-#include "synthrl/algo/dt/train_run.hpp"
 #include "synthrl/data/d4rl.hpp"
 #include "synthrl/env/registry.hpp"
+#include "synthrl/run/dt.hpp"
+#include "synthrl/run/pretrain_gpt.hpp"
 
 using namespace synthrl;
 namespace fs = std::filesystem;

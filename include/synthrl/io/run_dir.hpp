@@ -31,6 +31,12 @@
 
 namespace synthrl {
 
+/// The file names of a run directory (the table in the file header).
+inline constexpr const char* kConfigFile = "config.json";
+inline constexpr const char* kProgressFile = "progress.csv";
+inline constexpr const char* kCheckpointFile = "checkpoint.h5";
+inline constexpr const char* kSummaryFile = "summary.json";
+
 /// One evaluation row of progress.csv.
 struct ProgressRow {
   std::int64_t update = 0;
@@ -81,10 +87,10 @@ class RunDir {
   }
 
   const std::filesystem::path& path() const { return dir_; }
-  std::filesystem::path config_path() const { return dir_ / "config.json"; }
-  std::filesystem::path progress_path() const { return dir_ / "progress.csv"; }
-  std::filesystem::path checkpoint_path() const { return dir_ / "checkpoint.h5"; }
-  std::filesystem::path summary_path() const { return dir_ / "summary.json"; }
+  std::filesystem::path config_path() const { return dir_ / kConfigFile; }
+  std::filesystem::path progress_path() const { return dir_ / kProgressFile; }
+  std::filesystem::path checkpoint_path() const { return dir_ / kCheckpointFile; }
+  std::filesystem::path summary_path() const { return dir_ / kSummaryFile; }
 
   void write_config(const JsonObject& config) const {
     write_file_atomic(config_path().string(), config.dump(2) + "\n");
@@ -153,7 +159,7 @@ class RunDir {
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
       const std::string name = e.path().filename().string();
-      for (const char* base : {"config.json", "progress.csv", "checkpoint.h5", "summary.json"})
+      for (const char* base : {kConfigFile, kProgressFile, kCheckpointFile, kSummaryFile})
         if (name.rfind(std::string(base) + ".tmp-", 0) == 0) stale.push_back(e.path());
     }
     for (const auto& f : stale) std::filesystem::remove(f, ec);

@@ -15,8 +15,8 @@
 ///           same stream, then CqlLearner::update.
 ///   eval:   episode k of evaluation e is reset with episode_seed(seed ^ kEvalTag, e * K + k);
 ///           env action = low + (tanh(mu) + 1) (high - low) / 2.
-/// Streams: network init Rng(seed, 1); minibatches and noise Rng(seed, 2). The training stream's
-/// state and the update counter are all a checkpoint needs for a bit-identical resume.
+/// Streams (core/streams.hpp): network init kCqlInit; minibatches and noise kCqlTrain. The training
+/// stream's state and the update counter are all a checkpoint needs for a bit-identical resume.
 
 #include <cmath>
 #include <concepts>
@@ -29,6 +29,7 @@
 #include "synthrl/algo/cql/learner.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/data/dataset.hpp"
 #include "synthrl/env/env.hpp"
 
@@ -126,9 +127,9 @@ class CqlTrainer {
   /// q_max when cfg.safe_q is on, as above).
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data, Reg regulariser, Target target_rule = {})
       : cfg_(checked(cfg, data)),
-        init_rng_(cfg.seed, 1),
+        init_rng_(cfg.seed, streams::kCqlInit),
         learner_(cfg_, init_rng_, std::move(regulariser), std::move(target_rule)),
-        rng_(cfg.seed, 2),
+        rng_(cfg.seed, streams::kCqlTrain),
         data_(data) {
     if constexpr (BoundedTargetRule<Target>) {
       if (cfg_.safe_q) learner_.set_q_max(safe_q_bound(data.max_reward(), cfg_.discount));

@@ -32,6 +32,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/losses.hpp"
 #include "synthrl/nn/params.hpp"
@@ -101,10 +102,6 @@ AdamW<T> make_dt_optimizer(Model& model, const DtTrainConfig& cfg) {
   return AdamW<T>(std::move(params), oc);
 }
 
-/// Stream of the training Rng used for dropout masks (batches use stream = update index + 2^32).
-inline constexpr std::uint64_t kDtDropoutStream = 1;
-inline constexpr std::uint64_t kDtBatchStreamBase = std::uint64_t{1} << 32;
-
 /// Runs DT updates on a borrowed model and optimiser.
 /// @tparam Model a DecisionTransformer. @tparam Loss a `DtActionLoss`.
 /// @tparam Sampler a `DtWindowSampler`.
@@ -123,7 +120,7 @@ class DtTrainer {
         sampler_(sampler),
         schedule_(LrSchedule::warmup_constant(cfg.warmup)),
         params_(collect_params<T>(model)),
-        dropout_rng_(cfg.seed, kDtDropoutStream),
+        dropout_rng_(cfg.seed, streams::kDtDropout),
         lanes_(cfg_.threads) {
     if (cfg_.threads == 2) {
       replica_.emplace(model_);
@@ -137,7 +134,7 @@ class DtTrainer {
             data.state_dim(), model_.config().state_dim);
     require(data.act_dim() == model_.config().act_dim, "DtTrainer::step", "act_dim", data.act_dim(),
             model_.config().act_dim);
-    Rng batch_rng(cfg_.seed, kDtBatchStreamBase + static_cast<std::uint64_t>(opt_.steps()));
+    Rng batch_rng(cfg_.seed, streams::kDtBatchBase + static_cast<std::uint64_t>(opt_.steps()));
     sampler_.sample(data, cfg_.batch, cfg_.context, batch_rng, batch_);
     return step(batch_);
   }

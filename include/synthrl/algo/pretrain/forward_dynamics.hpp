@@ -12,7 +12,7 @@
 ///          moments can carry over into fine-tuning). The Q heads get zero gradients and, with
 ///          zero Adam moments, stay exactly at their initial values.
 /// Threads: critic 1 and critic 2 on two lanes (results independent of the thread count).
-/// Transfer (algo/cql/run.hpp): the whole critic is kept, targets are hard-copied.
+/// Transfer (run/cql.hpp): the whole critic is kept, targets are hard-copied.
 
 #include <concepts>
 #include <cstdint>
@@ -24,6 +24,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/optim/adam.hpp"
 
 namespace synthrl {
@@ -81,7 +82,7 @@ class ForwardDynamicsPretrainer {
         opt_(opt),
         data_(data),
         cfg_(cfg),
-        rng_(cfg.seed, 3),
+        rng_(cfg.seed, streams::kForwardDynamics),
         lanes_(cfg.threads) {
     const char* w = "ForwardDynamicsPretrainer::ForwardDynamicsPretrainer";
     cfg_.validate();

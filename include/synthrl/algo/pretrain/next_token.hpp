@@ -33,6 +33,7 @@
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/detail/two_lane.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
 #include "synthrl/optim/adam.hpp"
@@ -60,7 +61,7 @@ class TokenRows {
     if (targets_.size() > 0) check_same_shape(kWhere, "targets", targets_, tokens_);
     order_.resize(static_cast<std::size_t>(tokens_.rows()));
     std::iota(order_.begin(), order_.end(), Index{0});
-    Rng rng(seed, 7);
+    Rng rng(seed, streams::kTokenOrder);
     for (std::size_t i = order_.size(); i > 1; --i)  // Fisher-Yates
       std::swap(order_[i - 1], order_[static_cast<std::size_t>(rng.below(i))]);
   }
@@ -159,9 +160,6 @@ AdamW<T> make_pretrain_optimizer(GptLm<T>& lm, const NextTokenConfig& cfg) {
   return AdamW<T>(lm, oc);
 }
 
-/// Stream of the dropout Rng of pre-training.
-inline constexpr std::uint64_t kPretrainDropoutStream = 3;
-
 /// Runs next-token updates on a borrowed LM and optimiser.
 template <std::floating_point T>
 class NextTokenTrainer {
@@ -171,7 +169,7 @@ class NextTokenTrainer {
         opt_(opt),
         cfg_((cfg.validate("NextTokenTrainer::NextTokenTrainer"), cfg)),
         schedule_(schedule),
-        dropout_rng_(cfg.seed, kPretrainDropoutStream),
+        dropout_rng_(cfg.seed, streams::kPretrainDropout),
         lanes_(cfg_.threads) {
     if (cfg_.threads == 2) {
       replica_.emplace(lm_);

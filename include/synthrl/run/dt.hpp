@@ -1,5 +1,5 @@
 #pragma once
-/// @file algo/dt/train_run.hpp
+/// @file run/dt.hpp
 /// A complete Decision Transformer fine-tuning run in a run directory (docs/cli.md
 /// `synthrl train dt`):
 ///   dataset (D4RL HDF5) -> DtTrajectories -> model (baseline, or transferred from a GPT
@@ -24,33 +24,39 @@
 ///   mountaincar    95      100       (a little above the scripted expert's +89)
 /// Actions are learned in [-1, 1]: dataset actions are divided by the env's (symmetric) bound
 /// and the evaluation multiplies the model's action back (Pendulum's torque is [-2, 2]).
+/// The loop (resume, timing, checkpoints, rows, progress bar) is run/loop.hpp's; an update, a row
+/// and the checkpoint's contents are detail::DtRun's. Evaluation e at update u is seeded
+/// seed * 1000003 + u.
 /// Needs `synthrl::hdf5` (and `synthrl::mujoco` for the locomotion environments).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
-#include <filesystem>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "synthrl/algo/dt/evaluate.hpp"
 #include "synthrl/algo/dt/model.hpp"
-#include "synthrl/algo/dt/pretrain_run.hpp"
 #include "synthrl/algo/dt/trainer.hpp"
 #include "synthrl/algo/dt/trajectories.hpp"
 #include "synthrl/algo/dt/transfer.hpp"
 #include "synthrl/core/format.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/core/version.hpp"
 #include "synthrl/data/d4rl.hpp"
 #include "synthrl/env/registry.hpp"
 #include "synthrl/eval/scores.hpp"
 #include "synthrl/io/checkpoint.hpp"
-#include "synthrl/io/progress.hpp"
 #include "synthrl/io/run_dir.hpp"
+#include "synthrl/nn/gpt_lm.hpp"
+#include "synthrl/run/checkpoint_names.hpp"
+#include "synthrl/run/data_fraction.hpp"
+#include "synthrl/run/lm_config.hpp"
+#include "synthrl/run/loop.hpp"
 
 namespace synthrl {
 
@@ -88,8 +94,6 @@ struct DtRunConfig {
   FractionMode fraction_mode = FractionMode::First;  ///< first episodes, or random with the seed
 };
 
-/// Name of a FractionMode in config.json and checkpoints: "first" or "random".
-
 struct DtRunResult {
   double final_score = 0, best_score = 0, seconds = 0;
   std::int64_t updates = 0;
@@ -97,92 +101,94 @@ struct DtRunResult {
 
 namespace detail {
 
+/// `train dt` as a RunAlgorithm (run/loop.hpp): DtTrainer updates of `model` with its own AdamW;
+/// a row holds the mean loss since the last row, then the mean return of cfg.eval_episodes
+/// return-conditioned episodes in `env` and its normalised score.
+template <class Model>
+class DtRun {
+ public:
+  DtRun(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data, AnyEnv& env,
+        double target, double rtg_scale, const DtTrainConfig& tc, std::string config)
+      : cfg_(cfg),
+        model_(model),
+        data_(data),
+        env_(env),
+        target_(target),
+        rtg_scale_(rtg_scale),
+        tc_(tc),
+        config_(std::move(config)),
+        opt_(make_dt_optimizer(model, tc)),
+        trainer_(model, opt_, tc) {}
+
+  void step() {
+    window_ += static_cast<double>(trainer_.step(data_));
+    ++in_window_;
+  }
+  void log(ProgressRow& row) {
+    const DtEvalResult ev = evaluate_dt(
+        model_, env_, data_.state_mean(), data_.state_std(), tc_.context, target_, rtg_scale_,
+        cfg_.eval_episodes, tc_.seed * 1000003ULL + static_cast<std::uint64_t>(row.update),
+        env_.action_high());
+    const double score = normalized_score(ev.mean_return, env_.info().name);
+    row.values = {{"loss", window_ / static_cast<double>(std::max<std::int64_t>(1, in_window_))},
+                  {"return", ev.mean_return},
+                  {"normalized_score", score}};
+    window_ = 0;
+    in_window_ = 0;
+  }
+  void save(CheckpointWriter& w) {
+    w.add_module(ckpt::kModel, model_);
+    w.add_optimizer(ckpt::kOptimizer, opt_);
+    w.add_rng(ckpt::kDropoutRng, trainer_.dropout_rng());
+  }
+  void save_attrs(CheckpointWriter& w) {
+    w.set_attr(ckpt::kConfig, config_);
+    for (const auto& [name, text] : data_fraction_attrs(cfg_.data_fraction, cfg_.fraction_mode))
+      w.set_attr(name, text);
+  }
+  std::int64_t load(const CheckpointReader& r) {
+    check_resume_fraction(r, "run_train_dt", cfg_.data_fraction, cfg_.fraction_mode);
+    r.load_module(ckpt::kModel, model_);
+    r.load_optimizer(ckpt::kOptimizer, opt_);
+    r.load_rng(ckpt::kDropoutRng, trainer_.dropout_rng());
+    return ckpt::read_update(r);
+  }
+
+ private:
+  const DtRunConfig& cfg_;
+  Model& model_;
+  const DtTrajectories<float>& data_;
+  AnyEnv& env_;
+  double target_, rtg_scale_;
+  DtTrainConfig tc_;
+  std::string config_;
+  AdamW<float> opt_;
+  DtTrainer<Model> trainer_;
+  double window_ = 0;
+  std::int64_t in_window_ = 0;
+};
+
 template <class Model>
 DtRunResult dt_loop(const DtRunConfig& cfg, Model& model, const DtTrajectories<float>& data,
                     AnyEnv& env, double target, double rtg_scale, DtTrainConfig tc, JsonObject j) {
   RunDir run(cfg.out, cfg.resume);
   run.check_not_inputs("run_train_dt", {{"--dataset", cfg.dataset}, {"--init", cfg.init}});
-  AdamW<float> opt = make_dt_optimizer(model, tc);
-  DtTrainer<Model> trainer(model, opt, tc);
-  std::int64_t start = 0;
-  double seconds0 = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  auto save = [&](std::int64_t done) {
-    CheckpointWriter w(run.checkpoint_path().string());
-    w.add_module("model", model);
-    w.add_optimizer("optimizer", opt);
-    w.add_rng("dropout_rng", trainer.dropout_rng());
-    w.set_counter("update", done);
-    w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
-    w.set_attr("config", j.dump());
-    w.set_attr("data_fraction", shortest_decimal(cfg.data_fraction));
-    w.set_attr("fraction_mode", fraction_mode_name(cfg.fraction_mode));
-    w.commit();
-  };
-  if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
-    CheckpointReader r(run.checkpoint_path().string());
-    // Resuming must train on the same data (checkpoints without the attributes used it all).
-    const std::string f =
-        r.has_attr("data_fraction") ? r.attr("data_fraction") : shortest_decimal(1.0);
-    const std::string m = r.has_attr("fraction_mode") ? r.attr("fraction_mode") : "first";
-    const std::string want_f = shortest_decimal(cfg.data_fraction),
-                      want_m = fraction_mode_name(cfg.fraction_mode);
-    if (f != want_f || m != want_m)
-      fail<InvalidArgument>(
-          "run_train_dt", "data fraction on resume", want_f + " " + want_m,
-          f + " " + m + " (as recorded in " + run.checkpoint_path().string() + ")");
-    r.load_module("model", model);
-    r.load_optimizer("optimizer", opt);
-    r.load_rng("dropout_rng", trainer.dropout_rng());
-    start = r.counter("update", 0, kMaxCheckpointUpdates);
-    if (r.has_counter("milliseconds"))
-      seconds0 = static_cast<double>(r.counter("milliseconds", 0, kMaxCheckpointUpdates)) / 1000.0;
-    run.truncate_after(start);
-  } else {
-    run.write_config(j);
-    save(0);  // the first checkpoint comes before the first progress row
-  }
-  const std::string env_name = env.info().name;
-  ProgressBar bar("train dt", cfg.updates, !cfg.quiet);
-  double window = 0;
-  std::int64_t in_window = 0;
-  std::string last = "";
-  for (std::int64_t k = start; k < cfg.updates; ++k) {
-    window += static_cast<double>(trainer.step(data));
-    ++in_window;
-    const std::int64_t done = k + 1;
-    if (done % cfg.eval_every == 0 || done == cfg.updates) {
-      const DtEvalResult ev =
-          evaluate_dt(model, env, data.state_mean(), data.state_std(), tc.context, target,
-                      rtg_scale, cfg.eval_episodes,
-                      tc.seed * 1000003ULL + static_cast<std::uint64_t>(done), env.action_high());
-      const double score = normalized_score(ev.mean_return, env_name);
-      ProgressRow row;
-      row.update = done;
-      row.seconds = elapsed();
-      row.values = {{"loss", window / static_cast<double>(std::max<std::int64_t>(1, in_window))},
-                    {"return", ev.mean_return},
-                    {"normalized_score", score}};
-      run.append(row);
-      window = 0;
-      in_window = 0;
-      save(done);
-      last = "score " + std::to_string(score);
-    }
-    bar.update(done, last);
-  }
-  bar.finish(last);
+  DtRun<Model> algo(cfg, model, data, env, target, rtg_scale, tc, j.dump());
+  const RunLoopResult done = run_loop(run, algo, j,
+                                      {.updates = cfg.updates,
+                                       .log_every = cfg.eval_every,
+                                       .resume = cfg.resume,
+                                       .record_milliseconds = true,
+                                       .label = "train dt",
+                                       .quiet = cfg.quiet});
   DtRunResult res;
   res.updates = cfg.updates;
-  res.seconds = elapsed();
+  res.seconds = done.seconds;
   res.final_score = run.final_of("normalized_score");
   res.best_score = run.best_of("normalized_score");
   JsonObject extra;
   extra.set("algorithm", "dt")
-      .set("env", env_name)
+      .set("env", env.info().name)
       .set("pretrained", !cfg.init.empty())
       .raw("data_fraction", shortest_decimal(cfg.data_fraction))
       .set("transitions", static_cast<std::int64_t>(data.size()));
@@ -258,12 +264,12 @@ inline DtRunResult run_train_dt(const DtRunConfig& cfg) {
       .set("episodes", static_cast<std::int64_t>(ds.episodes().size()))
       .raw("data_fraction", shortest_decimal(cfg.data_fraction))
       .set("fraction_mode", fraction_mode_name(cfg.fraction_mode));
-  Rng init_rng(tc.seed, 13);
+  Rng init_rng(tc.seed, streams::kDtInit);
   if (!cfg.init.empty()) {
     CheckpointReader r(cfg.init);
     GptLmConfig lc = read_lm_config(r);
     GptLm<float> lm(lc, init_rng);
-    r.load_module("model", lm);
+    r.load_module(ckpt::kModel, lm);
     DtModelConfig mc = dt_config_from_lm(lc, env.obs_dim(), env.act_dim());
     mc.gpt.resid_pdrop = cfg.dropout;
     require(data.max_length() <= mc.max_timestep && env.max_steps() <= mc.max_timestep, kWhere,

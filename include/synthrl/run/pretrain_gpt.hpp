@@ -1,5 +1,5 @@
 #pragma once
-/// @file algo/dt/pretrain_run.hpp
+/// @file run/pretrain_gpt.hpp
 /// A complete GPT pre-training run in a run directory (docs/cli.md `synthrl pretrain gpt`):
 ///   config.json     every setting
 ///   progress.csv    one row per `log_every` updates: update, seconds, loss (mean over the
@@ -8,12 +8,13 @@
 ///                   counters "update" and the LM sizes "lm.*" (read by `train dt --init`)
 ///   summary.json    final_loss (loss of the last row), updates, seconds
 /// Resuming reloads the checkpoint, seeks the data to the same batch and continues; the result
-/// is bit-identical to an uninterrupted run. Needs `synthrl::hdf5`.
+/// is bit-identical to an uninterrupted run. The loop (resume, timing, checkpoints, rows,
+/// progress bar) is run/loop.hpp's; an update, a row and the checkpoint's contents are
+/// detail::GptPretrainRun's. Needs `synthrl::hdf5`.
 /// Text data are bytes (V = 256), or with `bpe_vocab` + `bpe_merges` (Hugging Face GPT-2
 /// vocab.json / merges.txt) GPT-2 BPE ids of the whole file (text/bpe.hpp; V = the vocabulary's
 /// largest id + 1), cut into non-overlapping sequences (the tail is dropped).
 
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -26,12 +27,15 @@
 
 #include "synthrl/algo/dt/detail/token_file.hpp"
 #include "synthrl/algo/pretrain/next_token.hpp"
+#include "synthrl/core/streams.hpp"
 #include "synthrl/core/version.hpp"
 #include "synthrl/io/checkpoint.hpp"
 #include "synthrl/io/json_writer.hpp"
-#include "synthrl/io/progress.hpp"
 #include "synthrl/io/run_dir.hpp"
 #include "synthrl/nn/gpt_lm.hpp"
+#include "synthrl/run/checkpoint_names.hpp"
+#include "synthrl/run/lm_config.hpp"
+#include "synthrl/run/loop.hpp"
 #include "synthrl/synthetic/markov_chain.hpp"
 #include "synthrl/text/bpe.hpp"
 
@@ -76,35 +80,6 @@ struct PretrainRunResult {
   std::filesystem::path checkpoint;
 };
 
-/// The LM sizes stored in a pre-training checkpoint.
-inline GptLmConfig read_lm_config(const CheckpointReader& r) {
-  GptLmConfig c;
-  for (const char* k : {"lm.vocab", "lm.positions", "lm.n_embd", "lm.n_layer", "lm.n_head",
-                        "lm.n_inner", "lm.activation"})
-    if (!r.has_counter(k))
-      fail<DataError>(
-          "read_lm_config",
-          "'" + r.path() + "' is not a GPT pre-training checkpoint (no counter " + k + ")");
-  c.vocab = r.counter("lm.vocab");
-  c.positions = r.counter("lm.positions");
-  c.gpt.n_embd = r.counter("lm.n_embd");
-  c.gpt.n_layer = r.counter("lm.n_layer");
-  c.gpt.n_head = r.counter("lm.n_head");
-  c.gpt.n_inner = r.counter("lm.n_inner");
-  c.gpt.activation = r.counter("lm.activation") == 1 ? Activation::kGelu : Activation::kRelu;
-  return c;
-}
-
-inline void write_lm_config(CheckpointWriter& w, const GptLmConfig& c) {
-  w.set_counter("lm.vocab", c.vocab);
-  w.set_counter("lm.positions", c.positions);
-  w.set_counter("lm.n_embd", c.gpt.n_embd);
-  w.set_counter("lm.n_layer", c.gpt.n_layer);
-  w.set_counter("lm.n_head", c.gpt.n_head);
-  w.set_counter("lm.n_inner", c.gpt.inner());
-  w.set_counter("lm.activation", c.gpt.activation == Activation::kGelu ? 1 : 0);
-}
-
 namespace detail {
 
 /// GPT-2 BPE ids of the text file `path` in non-overlapping sequences of `length` (tail dropped).
@@ -125,89 +100,106 @@ inline TokenFile read_text_bpe(const std::string& path, Index length, Gpt2Bpe& b
   return f;
 }
 
+/// `pretrain gpt` as a RunAlgorithm (run/loop.hpp): NextTokenTrainer updates of a GptLm drawn
+/// from Rng(seed, kGptInit); a row holds the mean loss since the last row, the learning rate of
+/// the row's update, and (with held-out rows `val`) the loss on them.
+template <class Source>
+class GptPretrainRun {
+ public:
+  using T = float;
+  GptPretrainRun(const PretrainRunConfig& cfg, const GptLmConfig& lmc, Source& train,
+                 TokenRows* val, std::string config)
+      : cfg_(cfg),
+        lmc_(lmc),
+        train_(train),
+        val_(val),
+        config_(std::move(config)),
+        init_rng_(cfg.opt.seed, streams::kGptInit),
+        lm_(lmc, init_rng_),
+        opt_(make_pretrain_optimizer(lm_, cfg.opt)),
+        schedule_(cfg.schedule == "paper"
+                      ? paper_schedule(cfg.updates)
+                      : LrSchedule::linear_warmup_decay(cfg.warmup, cfg.decay_to)),
+        trainer_(lm_, opt_, cfg.opt, schedule_) {
+    train_.seek(0);
+  }
+
+  void step() {
+    lr_ = schedule_.lr(cfg_.opt.lr, done_);
+    window_ += static_cast<double>(trainer_.step(train_));
+    ++in_window_;
+    ++done_;
+  }
+  void log(ProgressRow& row) {
+    row.values = {{"loss", window_ / static_cast<double>(in_window_)}, {"lr", lr_}};
+    if (val_) {
+      val_->seek(0);
+      row.values.emplace_back(
+          "val_loss", trainer_.evaluate(*val_, std::max<Index>(1, val_->rows() / cfg_.batch)));
+    }
+    window_ = 0.0;
+    in_window_ = 0;
+  }
+  void save(CheckpointWriter& w) {
+    w.add_module(ckpt::kModel, lm_);
+    w.add_optimizer(ckpt::kOptimizer, opt_);
+    w.add_rng(ckpt::kDropoutRng, trainer_.dropout_rng());
+  }
+  void save_attrs(CheckpointWriter& w) {
+    write_lm_config(w, lmc_);
+    w.set_attr(ckpt::kConfig, config_);
+  }
+  std::int64_t load(const CheckpointReader& r) {
+    const GptLmConfig stored = read_lm_config(r);
+    if (stored.vocab != lmc_.vocab || stored.positions != lmc_.positions)
+      fail<InvalidArgument>("pretrain", "checkpoint vocab/positions",
+                            shape_str(stored.vocab, stored.positions),
+                            shape_str(lmc_.vocab, lmc_.positions));
+    r.load_module(ckpt::kModel, lm_);
+    r.load_optimizer(ckpt::kOptimizer, opt_);
+    r.load_rng(ckpt::kDropoutRng, trainer_.dropout_rng());
+    done_ = ckpt::read_update(r);
+    train_.seek(done_);
+    return done_;
+  }
+
+ private:
+  const PretrainRunConfig& cfg_;
+  GptLmConfig lmc_;
+  Source& train_;
+  TokenRows* val_;
+  std::string config_;
+  Rng init_rng_;
+  GptLm<T> lm_;
+  AdamW<T> opt_;
+  LrSchedule schedule_;
+  NextTokenTrainer<T> trainer_;
+  std::int64_t done_ = 0;
+  double lr_ = 0.0, window_ = 0.0;
+  std::int64_t in_window_ = 0;
+};
+
 template <class Source>
 PretrainRunResult pretrain_loop(const PretrainRunConfig& cfg, GptLmConfig lmc, Source& train,
                                 TokenRows* val, const JsonObject& config_json) {
-  using T = float;
   RunDir run(cfg.out, cfg.resume);
   run.check_not_inputs(
       "pretrain",
       {{"--data", cfg.data}, {"--bpe-vocab", cfg.bpe_vocab}, {"--bpe-merges", cfg.bpe_merges}});
-  Rng init_rng(cfg.opt.seed, 11);
-  GptLm<T> lm(lmc, init_rng);
-  AdamW<T> opt = make_pretrain_optimizer(lm, cfg.opt);
-  const LrSchedule schedule = cfg.schedule == "paper"
-                                  ? paper_schedule(cfg.updates)
-                                  : LrSchedule::linear_warmup_decay(cfg.warmup, cfg.decay_to);
-  NextTokenTrainer<T> trainer(lm, opt, cfg.opt, schedule);
-  std::int64_t start = 0;
-  double seconds0 = 0.0;
-  if (cfg.resume && std::filesystem::exists(run.checkpoint_path())) {
-    CheckpointReader r(run.checkpoint_path().string());
-    const GptLmConfig stored = read_lm_config(r);
-    if (stored.vocab != lmc.vocab || stored.positions != lmc.positions)
-      fail<InvalidArgument>("pretrain", "checkpoint vocab/positions",
-                            shape_str(stored.vocab, stored.positions),
-                            shape_str(lmc.vocab, lmc.positions));
-    r.load_module("model", lm);
-    r.load_optimizer("optimizer", opt);
-    r.load_rng("dropout_rng", trainer.dropout_rng());
-    start = r.counter("update", 0, kMaxCheckpointUpdates);
-    if (r.has_counter("milliseconds"))
-      seconds0 = static_cast<double>(r.counter("milliseconds", 0, kMaxCheckpointUpdates)) / 1000.0;
-    run.truncate_after(start);
-  }
-  train.seek(start);
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return seconds0 + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  auto save = [&](std::int64_t done) {
-    CheckpointWriter w(run.checkpoint_path().string());
-    w.add_module("model", lm);
-    w.add_optimizer("optimizer", opt);
-    w.add_rng("dropout_rng", trainer.dropout_rng());
-    w.set_counter("update", done);
-    w.set_counter("milliseconds", static_cast<std::int64_t>(elapsed() * 1000.0));
-    write_lm_config(w, lmc);
-    w.set_attr("config", config_json.dump());
-    w.commit();
-  };
-  if (!(cfg.resume && std::filesystem::exists(run.checkpoint_path()))) {
-    run.write_config(config_json);
-    save(0);  // the first checkpoint comes before the first progress row
-  }
-  ProgressBar bar("pretrain gpt", cfg.updates, !cfg.quiet);
-  double window = 0.0;
-  std::int64_t in_window = 0;
-  for (std::int64_t k = start; k < cfg.updates; ++k) {
-    const double lr = schedule.lr(cfg.opt.lr, k);
-    window += static_cast<double>(trainer.step(train));
-    ++in_window;
-    const std::int64_t done = k + 1;
-    if (done % cfg.log_every == 0 || done == cfg.updates) {
-      ProgressRow row;
-      row.update = done;
-      row.seconds = elapsed();
-      row.values = {{"loss", window / static_cast<double>(in_window)}, {"lr", lr}};
-      if (val) {
-        val->seek(0);
-        row.values.emplace_back(
-            "val_loss", trainer.evaluate(*val, std::max<Index>(1, val->rows() / cfg.batch)));
-      }
-      run.append(row);
-      window = 0.0;
-      in_window = 0;
-    }
-    if (done % cfg.checkpoint_every == 0 || done == cfg.updates) save(done);
-    bar.update(done, "loss " + std::to_string(run.rows().empty()
-                                                  ? 0.0
-                                                  : RunDir::value(run.rows().back(), "loss")));
-  }
-  bar.finish();
+  GptPretrainRun<Source> algo(cfg, lmc, train, val, config_json.dump());
+  const RunLoopResult done = run_loop(run, algo, config_json,
+                                      {.updates = cfg.updates,
+                                       .log_every = cfg.log_every,
+                                       .checkpoint_every = cfg.checkpoint_every,
+                                       .resume = cfg.resume,
+                                       .record_milliseconds = true,
+                                       .label = "pretrain gpt",
+                                       .quiet = cfg.quiet,
+                                       .status = "loss",
+                                       .status_column = "loss"});
   PretrainRunResult res;
   res.updates = cfg.updates;
-  res.seconds = elapsed();
+  res.seconds = done.seconds;
   res.final_loss = run.rows().empty() ? std::nan("") : RunDir::value(run.rows().back(), "loss");
   res.checkpoint = run.checkpoint_path();
   JsonObject summary;
