@@ -39,12 +39,13 @@ target_compile_options(synthrl_dev_flags INTERFACE -Wall -Wextra -Wpedantic
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${SYNTHRL_WERROR}>:-Werror>)
 # Native code for synthrl's own programs: synthrl::native (cmake/synthrl_components.cmake).
-# GCC < 13 warns falsely inside its own AVX-512 headers (GCC bug 105593) and Eigen's packet code.
+# GCC < 13 warns falsely inside its own AVX-512 headers (GCC bug 105593) and Eigen's packet code;
+# the AVX-512 kernel is compiled in every build (nn/detail/avx512.hpp), native or not.
+set(_old_gcc "$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>")
+target_compile_options(synthrl_dev_flags INTERFACE
+  $<${_old_gcc}:-Wno-uninitialized -Wno-maybe-uninitialized>)
 if(SYNTHRL_NATIVE)
-  set(_old_gcc "$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>")
   target_link_libraries(synthrl_dev_flags INTERFACE synthrl_native)
-  target_compile_options(synthrl_dev_flags INTERFACE
-    $<${_old_gcc}:-Wno-uninitialized -Wno-maybe-uninitialized>)
 endif()
 if(SYNTHRL_SANITIZE)
   target_compile_options(synthrl_dev_flags INTERFACE -fsanitize=address,undefined

@@ -21,7 +21,7 @@
 //   CQL in 15.2 and 8.03 ms (124/s, 1.89x), forward dynamics in 1349 and 704 us (1421/s).
 // Products run synthrl's AVX-512 kernel (nn/detail/sgemm_avx512.hpp) with bias+ReLU, the ReLU
 // gate and the bias-gradient sums fused into their stores; the critics walk 256-row blocks
-// through all layers (detail/relu_mlp.hpp; 128-row blocks measured 1.0-1.2x slower); the
+// through all layers (nn/fused_mlp.hpp; 128-row blocks measured 1.0-1.2x slower); the
 // optimiser steps run on both lanes, the actor at s' beside the actor at s, the actor's weight
 // gradients beside its input-side products; a lane done with its critic takes row blocks and
 // weight gradients of the other's (core/detail/lane_help.hpp: uneven vCPUs cost less).

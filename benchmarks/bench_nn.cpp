@@ -15,7 +15,7 @@
 // step after warm-up; 0 expected), items = tokens (rows). On a shared machine compare
 // GFLOPs_cpu for one thread; thread scaling needs an otherwise idle machine (wall time).
 // Threads only take effect when built with OpenMP (synthrl::openmp). One-thread float products
-// on AVX-512 builds run synthrl's kernel (nn/detail/sgemm_avx512.hpp), OpenMP ones Eigen's.
+// on AVX-512 CPUs run synthrl's kernel (nn/detail/sgemm_avx512.hpp), OpenMP ones Eigen's.
 // Measured (2-core Xeon VM, native build): Linear 256x256 batch 256 140-142 GFLOP/s = 66% of one
 // core's FMA peak (target >= 55%); the kernel alone on cache-resident tiles reaches 87-90%.
 // Run: bench_nn --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -33,10 +33,10 @@
 
 #include "../tests/support/alloc_counter.hpp"
 #include "synthrl/nn/causal_self_attention.hpp"
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/gpt.hpp"
 #include "synthrl/nn/gpt_block.hpp"
 #include "synthrl/nn/linear.hpp"
-#include "synthrl/nn/mlp.hpp"
 
 using namespace synthrl;
 
@@ -144,13 +144,14 @@ void BM_Mlp_Step(benchmark::State& state) {
   const Index N = state.range(0);
   set_threads(state, static_cast<int>(state.range(1)));
   Rng rng(1);
-  Mlp<float> mlp({17, 256, 256, 1}, rng);
+  FusedMlp<float> mlp(17, {256, 256}, 1, rng);
   const Mat<float> x = rand_mat(N, 17, 2), dy = rand_mat(N, 1, 3);
   const double flops = linear_flops(double(N), 17, 256) + linear_flops(double(N), 256, 256) +
                        linear_flops(double(N), 256, 1);
   run(state, flops, N, [&] {
     benchmark::DoNotOptimize(mlp.forward(x).data());
-    benchmark::DoNotOptimize(mlp.backward(dy).data());
+    mlp.backward(dy, N, 0, 0);
+    benchmark::DoNotOptimize(mlp.input_grad().data());
   });
 }
 BENCHMARK(BM_Mlp_Step)->ArgNames({"N", "thr"})->Args({256, 1})->Args({256, 2})->UseRealTime();

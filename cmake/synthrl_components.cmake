@@ -52,7 +52,8 @@ else()
   set(SYNTHRL_HAVE_OPENMP OFF)
 endif()
 # Native code (opt-in, GCC and Clang): -march=native gives Eigen's products AVX2/AVX-512 + FMA
-# kernels (3-4x the SSE2 baseline) and, on AVX-512 CPUs, synthrl's own GEMM kernel; floating-point
+# kernels (3-4x the SSE2 baseline; synthrl's own AVX-512 GEMM kernel runs on AVX-512 CPUs either
+# way, chosen at run time: nn/detail/avx512.hpp); floating-point
 # contraction stays off so scalar code (the bit-exact generators) rounds as in numpy. Binaries
 # then run only on CPUs like the build machine's.
 add_library(synthrl_native INTERFACE)

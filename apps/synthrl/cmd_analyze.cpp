@@ -30,6 +30,7 @@
 #include "synthrl/algo/cql/trainer.hpp"
 #include "synthrl/data/format.hpp"
 #include "synthrl/io/atomic_file.hpp"
+#include "synthrl/nn/mlp.hpp"
 #endif
 
 namespace {
@@ -67,32 +68,27 @@ std::vector<ParamRef<float>> cql_params(CqlLearner<float>& L,
   return out;
 }
 
-// Post-ReLU outputs of the hidden layers "<net>.fc<k>" of a CQL network, from its parameter
-// views: x (N, in) -> h[k] = relu(h[k-1] W_k^T + b_k) (N, H_k) (algo/cql/detail/relu_mlp.hpp).
-std::vector<Mat<float>> mlp_features(const std::vector<ParamRef<float>>& params,
-                                     const std::string& net, const Mat<float>& x) {
-  auto find = [&](const std::string& name) -> const ParamRef<float>* {
-    for (const auto& p : params)
-      if (p.name == name) return &p;
-    return nullptr;
-  };
-  std::vector<Mat<float>> h;
-  const Mat<float>* in = &x;
-  for (int k = 0;; ++k) {
-    const std::string pre = net + ".fc" + std::to_string(k) + ".";
-    const ParamRef<float>* W = find(pre + "weight");
-    const ParamRef<float>* b = find(pre + "bias");
-    if (!W || !b) break;
-    check_cols("analyze", "features input of " + pre + "weight", *in, W->cols);
-    const Eigen::Map<const Mat<float>> Wm(W->value, W->rows, W->cols);
-    const Eigen::Map<const RowVec<float>> bm(b->value, b->cols);
-    Mat<float> y(in->rows(), W->rows);
-    y.noalias() = *in * Wm.transpose();
-    y.array() = (y.array().rowwise() + bm.array()).cwiseMax(0.0f);
-    h.push_back(std::move(y));
-    in = &h.back();
-  }
-  return h;
+// Post-ReLU outputs h_k (N, H_k) of the hidden layers "<net>.fc<k>" of the CQL networks in
+// `scope`, on obs (the actor, "policy") or x = concat(obs, act) (the critics): the reference MLP
+// (nn/mlp.hpp) run with each network's parameters.
+std::map<std::string, std::vector<Mat<float>>> cql_hidden(CqlLearner<float>& L,
+                                                          const std::vector<std::string>& scope,
+                                                          const Mat<float>& obs,
+                                                          const Mat<float>& x) {
+  std::map<std::string, std::vector<Mat<float>>> out;
+  L.visit_modules([&](std::string_view name, auto& m) {
+    if constexpr (requires { m.net(); }) {
+      if (std::find(scope.begin(), scope.end(), std::string(name)) == scope.end()) return;
+      const auto& net = m.net();
+      std::vector<Linear<float>> layers;
+      for (std::size_t k = 0; k <= net.num_hidden(); ++k) layers.push_back(net.layer(k));
+      Mlp<float> mlp(std::move(layers));
+      mlp.forward_features(name == "policy" ? obs : x);
+      std::vector<Mat<float>>& h = out[std::string(name)];
+      for (std::size_t k = 0; k < mlp.num_hidden(); ++k) h.push_back(mlp.hidden(k));
+    }
+  });
+  return out;
 }
 
 // Feature cosines of the CQL networks in `scope` on `samples` evenly spaced dataset rows.
@@ -113,13 +109,10 @@ std::map<std::string, double> cql_features(CqlLearner<float>& before, CqlLearner
     x.row(i) << data.obs.row(k), data.act.row(k);
   }
   std::map<std::string, double> out;
-  const auto pb = cql_params(before, scope), pa = cql_params(after, scope);
-  for (const std::string& name : scope) {
-    const Mat<float>& in = name == "policy" ? obs : x;
-    const auto hb = mlp_features(pb, name, in), ha = mlp_features(pa, name, in);
-    for (std::size_t k = 0; k < ha.size(); ++k)
-      out[name + ".fc" + std::to_string(k)] = mean_row_cosine<float>(hb[k], ha[k]);
-  }
+  const auto hb = cql_hidden(before, scope, obs, x), ha = cql_hidden(after, scope, obs, x);
+  for (const auto& [name, h] : ha)
+    for (std::size_t k = 0; k < h.size(); ++k)
+      out[name + ".fc" + std::to_string(k)] = mean_row_cosine<float>(hb.at(name)[k], h[k]);
   return out;
 }
 

@@ -514,75 +514,7 @@ TEST_CASE("CqlLearner: bad shapes and a NaN loss are rejected before any change"
   CHECK_THROWS_AS(CqlLearner<double>(c, rng), InvalidArgument);
 }
 
-namespace {
-
-// The backward formulas of detail/relu_mlp.hpp over all rows at once (no blocks), in double.
-struct MlpReference {
-  std::vector<Mat<double>> dW;
-  std::vector<RowVec<double>> db;
-  Mat<double> y, dx;
-};
-MlpReference reference_backward(detail::ReluMlp<double>& net, const Mat<double>& x,
-                                const Mat<double>& dy, Index g, Index dx_row0, Index dx_col0) {
-  const std::size_t L = net.num_hidden();
-  std::vector<Mat<double>> h{x};
-  for (std::size_t k = 0; k < L; ++k) {
-    Mat<double> z = h.back() * net.layer(k).weight().transpose();
-    z.rowwise() += net.layer(k).bias();
-    h.push_back(z.cwiseMax(0.0));
-  }
-  MlpReference r;
-  r.y = h.back() * net.layer(L).weight().transpose();
-  r.y.rowwise() += net.layer(L).bias();
-  r.dW.resize(L + 1);
-  r.db.resize(L + 1);
-  Mat<double> d = dy;
-  for (std::size_t k = L + 1; k-- > 0;) {
-    r.dW[k] = d.topRows(g).transpose() * h[k].topRows(g);
-    r.db[k] = d.topRows(g).colwise().sum();
-    Mat<double> dh = d * net.layer(k).weight();
-    if (k > 0)
-      d = (h[k].array() > 0.0).select(dh, 0.0);
-    else
-      r.dx = dh.bottomRows(x.rows() - dx_row0).rightCols(x.cols() - dx_col0);
-  }
-  return r;
-}
-
-}  // namespace
-
-TEST_CASE("ReluMlp: blocked passes over many rows equal the whole-matrix formulas", "[cql]") {
-  // 600 rows = two full 256-row blocks and a partial one (the first hidden layer recomputed in
-  // backward), 200 rows = one block (kept); parameter gradients from the first 88% of the rows,
-  // the input gradient of the second half of the rows and of columns [4, 7).
-  const std::vector<Index> shallow{9}, deep{9, 11, 5};
-  for (const Index N : {200, 600}) {
-    const Index g = N * 53 / 60, dx_row0 = N / 2, dx_col0 = 4;
-    for (const Index out : {1, 3}) {
-      for (const auto* hidden : {&shallow, &deep}) {
-        CAPTURE(N, out, hidden->size());
-        Rng rng(21);
-        detail::ReluMlp<double> net(7, *hidden, out, rng);
-        Mat<double> x(N, 7), dy(N, out);
-        rng.fill_normal(x, 0.0, 1.0);
-        rng.fill_normal(dy, 0.0, 1.0);
-        const MlpReference want = reference_backward(net, x, dy, g, dx_row0, dx_col0);
-        net.zero_grad();
-        CHECK((net.forward(x) - want.y).cwiseAbs().maxCoeff() < 1e-12);
-        net.backward(dy, g, dx_row0, dx_col0);
-        for (std::size_t k = 0; k <= hidden->size(); ++k) {
-          CAPTURE(k);
-          CHECK((net.layer(k).weight_grad() - want.dW[k]).cwiseAbs().maxCoeff() < 1e-10);
-          CHECK((net.layer(k).bias_grad() - want.db[k]).cwiseAbs().maxCoeff() < 1e-10);
-        }
-        REQUIRE(net.input_grad().rows() == N - dx_row0);
-        CHECK((net.input_grad() - want.dx).cwiseAbs().maxCoeff() < 1e-10);
-      }
-    }
-  }
-}
-
-TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane give one lane's bits",
+TEST_CASE("FusedMlp: row blocks and weight gradients handed to the other lane give one lane's bits",
           "[cql]") {
   // Three set-ups against a network run on one lane without a side: (a) the other lane serves
   // from the start (a phase with one task), (b) each lane runs one network and helps the other
@@ -596,8 +528,8 @@ TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane giv
       for (const auto* hidden : {&shallow, &deep}) {
         CAPTURE(N, out, hidden->size());
         Rng r0(5), r1(5), r2(5), r3(5), rng(6);
-        detail::ReluMlp<float> ref(7, *hidden, out, r0), a(7, *hidden, out, r1),
-            b(7, *hidden, out, r2), c(7, *hidden, out, r3);
+        FusedMlp<float> ref(7, *hidden, out, r0), a(7, *hidden, out, r1), b(7, *hidden, out, r2),
+            c(7, *hidden, out, r3);
         Mat<float> x(N, 7), dy(N, out);
         rng.fill_normal(x, 0.0, 1.0);
         rng.fill_normal(dy, 0.0, 1.0);
@@ -615,7 +547,7 @@ TEST_CASE("ReluMlp: row blocks and weight gradients handed to the other lane giv
         help.run(
             two_lanes, [&](auto& side) { b.backward(dy, g, dx_row0, dx_col0, &side); },
             [&](auto& side) { c.backward(dy, g, dx_row0, dx_col0, &side); });
-        const auto same_as_ref = [&](detail::ReluMlp<float>& net) {
+        const auto same_as_ref = [&](FusedMlp<float>& net) {
           CHECK(ref.output() == net.output());
           for (std::size_t k = 0; k <= hidden->size(); ++k) {
             CAPTURE(k);

@@ -54,18 +54,36 @@ void check_grads(M& m, const Golden& g, const std::string& prefix) {
 }  // namespace
 
 TEST_CASE("Mlp: forward, MSE loss and all gradients match PyTorch", "[nn][golden]") {
+  // PyTorch's nn.Sequential(Linear, ReLU, Linear, ReLU, Linear, Tanh): the Mlp, then a Tanh.
+  // Its names "0.", "2.", "4." are the Mlp's "fc0.", "fc1.", "fc2.".
   const Golden g = load_golden("mlp.txt");
   Rng rng(0);
-  Mlp<double> mlp({5, 7, 6, 3}, rng, Activation::kTanh);
-  CHECK(load_params(mlp, g) == 6);
+  Mlp<double> mlp(5, {7, 6}, 3, rng);
+  Tanh<double> out;
+  const auto torch_name = [](std::string_view name) {
+    return std::to_string(2 * (name[2] - '0')) + std::string(name.substr(3));
+  };
+  int loaded = 0;
+  mlp.visit_params([&](std::string_view name, auto& value, auto&) {
+    const Mat<double>& src = get(g, torch_name(name));
+    REQUIRE(src.size() == value.size());
+    for (Index i = 0; i < src.size(); ++i) value.data()[i] = src.data()[i];
+    ++loaded;
+  });
+  CHECK(loaded == 6);
   mlp.zero_grad();
-  const Mat<double>& y = mlp.forward(get(g, "x"));
+  const Mat<double>& y = out.forward(mlp.forward(get(g, "x")));
   CHECK(max_rel_diff(y, get(g, "y")) < kTol);
   Mat<double> dy;
   const double loss = mse_loss<double>(y, get(g, "target"), dy);
   CHECK(loss == Approx(get(g, "loss")(0, 0)).epsilon(kTol));
-  CHECK(max_rel_diff(mlp.backward(dy), get(g, "dx")) < kTol);
-  check_grads(mlp, g, "grad.");
+  CHECK(max_rel_diff(mlp.backward(out.backward(dy)), get(g, "dx")) < kTol);
+  mlp.visit_params([&](std::string_view name, auto&, auto& grad) {
+    const Mat<double>& want = get(g, "grad." + torch_name(name));
+    const Mat<double> got = Eigen::Map<const Mat<double>>(grad.data(), want.rows(), want.cols());
+    INFO("gradient " << name);
+    CHECK(max_rel_diff(got, want) < kTol);
+  });
 }
 
 TEST_CASE("GptStack: 2-layer, 2-head stack matches PyTorch with and without padding",

@@ -17,6 +17,7 @@ namespace synthrl {
   template class GptBlock<T>;                                                                   \
   template class GptStack<T>;                                                                   \
   template class Mlp<T>;                                                                        \
+  template class FusedMlp<T>;                                                                   \
   template class TanhGaussian<T>;                                                               \
   template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>, Mat<T>&);          \
   template T mse_loss<T>(Eigen::Ref<const Mat<T>>, Eigen::Ref<const Mat<T>>,                    \

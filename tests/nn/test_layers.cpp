@@ -1,4 +1,5 @@
-// Gradient checks and contracts of the element-wise layers, Linear, LayerNorm, Mlp and losses.
+// Gradient checks and contracts of the element-wise layers, Linear, LayerNorm and losses
+// (the MLP: test_mlp.cpp).
 // Tolerances: finite differences with h = 1e-6 must agree with backward() to 1e-6 relative
 // (docs/style.md section 8); "two backwards" must double the parameter gradients to 1e-12.
 #include <catch2/catch.hpp>
@@ -12,7 +13,6 @@
 #include "synthrl/nn/layer_norm.hpp"
 #include "synthrl/nn/linear.hpp"
 #include "synthrl/nn/losses.hpp"
-#include "synthrl/nn/mlp.hpp"
 
 using namespace synthrl;
 using synthrl::test::double_backward_error;
@@ -196,22 +196,6 @@ TEST_CASE("LayerNorm: normalises rows with PyTorch semantics", "[nn][ln]") {
   }
   CHECK_THROWS_AS(LayerNorm<double>(4, 0.0), std::invalid_argument);
   CHECK_THROWS_AS(ln.forward(Mat<double>::Zero(2, 4)), std::invalid_argument);
-}
-
-TEST_CASE("Mlp: backward matches finite differences; Sequential names", "[nn][mlp]") {
-  Rng rng(5);
-  Mlp<double> mlp({4, 6, 5, 3}, rng, Activation::kTanh);
-  check_report(gradcheck(mlp, away_from_zero(6, 4, 1), fwd_of(mlp), bwd_of(mlp), 2));
-  Mlp<double> relu_out({3, 8, 2}, rng, Activation::kRelu);
-  check_report(gradcheck(relu_out, away_from_zero(5, 3, 3), fwd_of(relu_out), bwd_of(relu_out), 4));
-  CHECK(double_backward_error(mlp, randn(6, 4, 5), fwd_of(mlp), bwd_of(mlp), 6) < 1e-12);
-  std::vector<std::string> names;
-  mlp.visit_params([&](std::string_view n, auto&, auto&) { names.emplace_back(n); });
-  CHECK(names ==
-        std::vector<std::string>{"0.weight", "0.bias", "2.weight", "2.bias", "4.weight", "4.bias"});
-  CHECK(count_params<double>(mlp) == 4 * 6 + 6 + 6 * 5 + 5 + 5 * 3 + 3);
-  CHECK_THROWS_AS(Mlp<double>({4}, rng), std::invalid_argument);
-  CHECK_THROWS_AS(mlp.forward(Mat<double>::Zero(2, 5)), std::invalid_argument);
 }
 
 namespace {

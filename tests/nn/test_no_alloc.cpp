@@ -1,12 +1,12 @@
-// After one warm-up step at a given shape, forward + backward of an Mlp and a GptStack allocate
+// After one warm-up step at a given shape, forward + backward of a FusedMlp and a GptStack allocate
 // nothing (operator new counted, Eigen's allocator forbidden; see alloc_counter.hpp).
 #include "alloc_counter.hpp"
 
 #include <catch2/catch.hpp>
 
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/gpt.hpp"
 #include "synthrl/nn/losses.hpp"
-#include "synthrl/nn/mlp.hpp"
 
 using namespace synthrl;
 
@@ -21,15 +21,15 @@ TEST_CASE("No allocation: the counters see allocations", "[nn][alloc]") {
   CHECK(c.eigen >= 1);
 }
 
-TEST_CASE("No allocation: Mlp forward + MSE + backward after warm-up", "[nn][alloc]") {
+TEST_CASE("No allocation: FusedMlp forward + MSE + backward after warm-up", "[nn][alloc]") {
   Rng rng(1);
-  Mlp<float> mlp({17, 64, 64, 6}, rng, Activation::kTanh);
+  FusedMlp<float> mlp(17, {64, 64}, 6, rng);
   Mat<float> x = Mat<float>::Random(32, 17), t = Mat<float>::Random(32, 6), dy;
   auto step = [&] {
     mlp.zero_grad();
     const Mat<float>& y = mlp.forward(x);
     mse_loss<float>(y, t, dy);
-    mlp.backward(dy);
+    mlp.backward(dy, 32, 0, 0);
   };
   step();  // warm-up: buffers take their shapes
   const Counted c = counted(step);

@@ -6,20 +6,20 @@
 
 #include <utility>
 
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/gpt.hpp"
 #include "synthrl/nn/losses.hpp"
-#include "synthrl/nn/mlp.hpp"
 
 using namespace synthrl;
 
 TEST_CASE("No allocation: CQL, DT and pre-training shapes (GEMM buffers are kept)", "[nn][alloc]") {
   Rng rng(1);
-  Mlp<float> mlp({17, 256, 256, 1}, rng);  // CQL critic, batch 256
+  FusedMlp<float> mlp(17, {256, 256}, 1, rng);  // CQL critic, batch 256
   Mat<float> x = Mat<float>::Random(256, 17), t = Mat<float>::Random(256, 1), dy;
   auto step = [&] {
     mlp.zero_grad();
     mse_loss<float>(mlp.forward(x), t, dy);
-    mlp.backward(dy);
+    mlp.backward(dy, 256, 0, 0);
   };
   step();
   const Counted c = counted(step);

@@ -6,6 +6,7 @@
 #include "synthrl/nn/causal_self_attention.hpp"
 #include "synthrl/nn/dropout.hpp"
 #include "synthrl/nn/embedding.hpp"
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/gpt.hpp"
 #include "synthrl/nn/gpt_block.hpp"
 #include "synthrl/nn/gpt_config.hpp"

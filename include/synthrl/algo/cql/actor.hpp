@@ -10,15 +10,15 @@
 ///                                                  (nn/tanh_gaussian.hpp)
 ///   deterministic action (evaluation): tanh(mu)
 /// Backward: dmu, dl from TanhGaussian;  dr = m dl;  dm += sum(r dl);  do += sum(dl);
-///           d[mu | r] back through the MLP (detail/relu_mlp.hpp).
+///           d[mu | r] back through the MLP (nn/fused_mlp.hpp, nn/mlp.hpp).
 
 #include <cmath>
 #include <concepts>
 #include <vector>
 
-#include "synthrl/algo/cql/detail/relu_mlp.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/init.hpp"
 #include "synthrl/nn/tanh_gaussian.hpp"
 
@@ -35,7 +35,7 @@ class CqlActor {
       : obs_dim_(obs_dim), act_dim_(act_dim) {
     require(obs_dim >= 1, "CqlActor::CqlActor", "obs_dim", obs_dim, ">= 1");
     require(act_dim >= 1, "CqlActor::CqlActor", "act_dim", act_dim, ">= 1");
-    net_ = detail::ReluMlp<T>(obs_dim, hidden, 2 * act_dim, rng);
+    net_ = FusedMlp<T>(obs_dim, hidden, 2 * act_dim, rng);
     init_xavier_uniform(net_.head().weight(), 0.01, rng);
     net_.head().bias().setZero();
     mult_.setConstant(1, static_cast<T>(log_std_multiplier));
@@ -46,6 +46,9 @@ class CqlActor {
 
   Index obs_dim() const { return obs_dim_; }
   Index act_dim() const { return act_dim_; }
+  /// The network obs (N, S) -> [mu | r] (N, 2A).
+  FusedMlp<T>& net() { return net_; }
+  const FusedMlp<T>& net() const { return net_; }
 
   /// Runs the network on obs (N, S) and keeps mean and log-std (before the clamp) for the
   /// sampling calls below. Caches for backward().
@@ -155,7 +158,7 @@ class CqlActor {
   }
 
   Index obs_dim_ = 0, act_dim_ = 0;
-  detail::ReluMlp<T> net_;
+  FusedMlp<T> net_;
   RowVec<T> mult_, dmult_, offset_, doffset_;  // (1, 1)
   Mat<T> mean_, raw_, log_std_;                // (N, A)
   Mat<T> rep_mean_, rep_log_std_;              // (K*N, A)

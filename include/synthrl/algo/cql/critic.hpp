@@ -8,16 +8,16 @@
 ///   s'_hat(s, a) = h W_n^T + b_n            (N, S)     "hidden_to_next_obs" xavier(0.01), b = 0
 ///
 /// Both heads read the same features; CQL fine-tuning uses only Q, pre-training only s'_hat.
-/// Backward formulas are in detail/relu_mlp.hpp; the next-obs head adds
-///   dW_n += ds'^T h,  db_n += sum ds',  dh = ds' W_n (formed inside ReluMlp::backward_through).
+/// Backward formulas are in nn/fused_mlp.hpp, nn/mlp.hpp; the next-obs head adds
+///   dW_n += ds'^T h,  db_n += sum ds',  dh = ds' W_n (formed inside FusedMlp::backward_through).
 
 #include <concepts>
 #include <vector>
 
-#include "synthrl/algo/cql/detail/relu_mlp.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/rng.hpp"
 #include "synthrl/nn/detail/gemm.hpp"
+#include "synthrl/nn/fused_mlp.hpp"
 #include "synthrl/nn/init.hpp"
 #include "synthrl/nn/linear.hpp"
 
@@ -33,7 +33,7 @@ class CqlCritic {
       : obs_dim_(obs_dim), act_dim_(act_dim) {
     require(obs_dim >= 1, "CqlCritic::CqlCritic", "obs_dim", obs_dim, ">= 1");
     require(act_dim >= 1, "CqlCritic::CqlCritic", "act_dim", act_dim, ">= 1");
-    net_ = detail::ReluMlp<T>(obs_dim + act_dim, hidden, 1, rng);
+    net_ = FusedMlp<T>(obs_dim + act_dim, hidden, 1, rng);
     init_xavier_uniform(net_.head().weight(), 0.01, rng);
     net_.head().bias().setZero();
     next_obs_ = Linear<T>(net_.feature_dim(), obs_dim);
@@ -43,12 +43,12 @@ class CqlCritic {
   Index obs_dim() const { return obs_dim_; }
   Index act_dim() const { return act_dim_; }
   Index input_dim() const { return obs_dim_ + act_dim_; }
-  detail::ReluMlp<T>& net() { return net_; }
-  const detail::ReluMlp<T>& net() const { return net_; }
+  FusedMlp<T>& net() { return net_; }
+  const FusedMlp<T>& net() const { return net_; }
   Linear<T>& next_obs_head() { return next_obs_; }
 
   /// Lanes: a LaneHelp side lets forward and backward hand pieces to the other lane (same
-  /// bits; detail/relu_mlp.hpp). nullptr: this lane only.
+  /// bits; nn/fused_mlp.hpp). nullptr: this lane only.
   using Side = detail::LaneHelp::Side;
 
   /// x = concat(s, a): (N, S + A) -> Q: (N, 1). Caches for backward.
@@ -102,7 +102,7 @@ class CqlCritic {
 
  private:
   Index obs_dim_ = 0, act_dim_ = 0;
-  detail::ReluMlp<T> net_;
+  FusedMlp<T> net_;
   Linear<T> next_obs_;
   Mat<T> pred_;             // (N, S)
   mutable Mat<T> work_[2];  // predict() scratch (N, H)

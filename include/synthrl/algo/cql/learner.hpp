@@ -21,7 +21,7 @@
 /// Critic rows, shared by both critics (one forward pass each):
 ///   X (R, S + A), R = (2 + 3n) B:  [data | n uniform | n pi(s') | n pi(s) | a~]
 /// The first (1 + 3n) B rows add into the critic gradients; the last B rows (policy loss) only
-/// back-propagate to a~ (detail/relu_mlp.hpp).
+/// back-propagate to a~ (nn/fused_mlp.hpp).
 /// Threads: with threads = 2, critic 1 (+ target 1) and critic 2 (+ target 2) run on two lanes,
 /// as do the actor at s and at s', and (in update()) the actor's backward and steps beside the Q
 /// step and target update; each piece's arithmetic is the same either way, so results do not

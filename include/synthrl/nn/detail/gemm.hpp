@@ -5,11 +5,13 @@
 /// float products on AVX-512 CPUs run synthrl's own kernel (sgemm_avx512.hpp: 1.1-1.3x Eigen's
 /// speed at the layer shapes used here); other scalars and CPUs, and calls with several OpenMP
 /// threads (whose float results then differ from one thread's in rounding), run Eigen's kernel
-/// as follows. Either way an optional epilogue (gemm_epilogue.hpp) finishes each element.
-/// Eigen's `dst.noalias() = A * B` builds its GEMM packing buffers on every call: on the stack
-/// when they fit EIGEN_STACK_ALLOCATION_LIMIT (128 KB), on the heap otherwise, which happens for
-/// every layer wider than ~128 at batch 256. `GemmWorkspace` owns those buffers (they only
-/// grow) and `gemm()` runs Eigen's own kernel (general_matrix_matrix_product + the OpenMP
+/// as follows. The kernel is chosen at run time from the CPU, never by `#ifdef __AVX512F__`, so
+/// gemm() and GemmWorkspace are the same in every translation unit whatever its flags (one
+/// definition; nn/detail/avx512.hpp). Either way an optional epilogue (gemm_epilogue.hpp) finishes
+/// each element. Eigen's `dst.noalias() = A * B` builds its GEMM packing buffers on every call: on
+/// the stack when they fit EIGEN_STACK_ALLOCATION_LIMIT (128 KB), on the heap otherwise, which
+/// happens for every layer wider than ~128 at batch 256. `GemmWorkspace` owns those buffers (they
+/// only grow) and `gemm()` runs Eigen's own kernel (general_matrix_matrix_product + the OpenMP
 /// parallelizer) with them, so results are those of Eigen's product, bit for bit.
 /// With OpenMP and several threads Eigen still gives each thread its own right-hand-side panel
 /// (heap when above the stack limit); the single-threaded path allocates nothing.
@@ -24,6 +26,7 @@
 
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/avx512.hpp"
 #include "synthrl/nn/detail/gemm_epilogue.hpp"
 #include "synthrl/nn/detail/parallel.hpp"
 #include "synthrl/nn/detail/sgemm_avx512.hpp"
@@ -75,21 +78,14 @@ class GemmWorkspace : public Eigen::internal::level3_blocking<T, T> {
   }
   /// Bytes currently held.
   Index capacity_bytes() const {
-    Index bytes = (a_.size() + b_.size()) * Index(sizeof(T));
-#if defined(__AVX512F__)
-    bytes += (own_.a.size() + own_.b.size() + own_.edge.size()) * Index(sizeof(float));
-#endif
-    return bytes;
+    return (a_.size() + b_.size()) * Index(sizeof(T)) +
+           (own_.a.size() + own_.b.size() + own_.edge.size()) * Index(sizeof(float));
   }
-#if defined(__AVX512F__)
-  /// Buffers of the AVX-512 float kernel.
+  /// Buffers of the AVX-512 float kernel (empty unless it runs).
   sgemm::Buffers& own() { return own_; }
-#endif
 
  private:
-#if defined(__AVX512F__)
   sgemm::Buffers own_;
-#endif
   Index size_a_ = 0, size_b_ = 0;
   Vec<T> a_, b_;  // aligned packing buffers (grow only)
 };
@@ -133,9 +129,9 @@ void gemm(GemmWorkspace<T>& ws, Dst&& dst, const Lhs& a_lhs, const Rhs& a_rhs, T
     epi.apply(dst);
     return;
   }
-#if defined(__AVX512F__)
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
   if constexpr (std::is_same_v<T, float>) {
-    if (loop_threads() == 1) {
+    if (loop_threads() == 1 && cpu_has_avx512f()) {
       const auto view = [](const auto& x) {
         using X = std::remove_cvref_t<decltype(x)>;
         eigen_assert(x.innerStride() == 1);

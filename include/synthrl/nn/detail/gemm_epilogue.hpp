@@ -7,17 +7,15 @@
 ///   BiasRelu        y = max(y + b_j, 0)            b (N)     ReLU layer forward
 ///   ReluGate        y = h_ij > 0 ? y : 0            h (M, N)  ReLU backward through output h
 ///   ReluGateSum     ReluGate, then acc_j += y_ij for rows i < g, in row order (bias gradient)
-/// Each has a matrix form (`apply`, used by Eigen's path) and, on AVX-512, a 16-lane form
-/// (`apply16`) with the same arithmetic, so both paths give the same bits.
+/// Each has a matrix form (`apply`, used by Eigen's path) and a 16-lane form (`apply16`, used
+/// by the AVX-512 kernel and compiled for AVX-512F by attribute, nn/detail/avx512.hpp) with the
+/// same arithmetic, so both paths give the same bits.
 
 #include <Eigen/Core>
 #include <algorithm>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
-
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/avx512.hpp"
 
 namespace synthrl::detail {
 
@@ -25,8 +23,8 @@ struct NoEpilogue {
   static constexpr bool kActive = false;
   template <class D>
   void apply(D&) const {}
-#if defined(__AVX512F__)
-  __m512 apply16(Index, Index, __m512 v, __mmask16) const { return v; }
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
+  SYNTHRL_AVX512_TARGET __m512 apply16(Index, Index, __m512 v, __mmask16) const { return v; }
 #endif
 };
 
@@ -39,8 +37,8 @@ struct BiasAdd {
     const Eigen::Map<const Eigen::Matrix<T, 1, Eigen::Dynamic>> b(bias, dst.cols());
     dst.rowwise() += b;
   }
-#if defined(__AVX512F__)
-  __m512 apply16(Index, Index j, __m512 v, __mmask16 m) const {
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
+  SYNTHRL_AVX512_TARGET __m512 apply16(Index, Index j, __m512 v, __mmask16 m) const {
     return _mm512_add_ps(v, _mm512_maskz_loadu_ps(m, bias + j));
   }
 #endif
@@ -55,9 +53,9 @@ struct BiasRelu {
     const Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>> b(bias, dst.cols());
     dst.array() = (dst.array().rowwise() + b).cwiseMax(T(0));
   }
-#if defined(__AVX512F__)
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
   // max(0, x) returns x when x is NaN, as Eigen's cwiseMax does.
-  __m512 apply16(Index, Index j, __m512 v, __mmask16 m) const {
+  SYNTHRL_AVX512_TARGET __m512 apply16(Index, Index j, __m512 v, __mmask16 m) const {
     return _mm512_max_ps(_mm512_setzero_ps(), _mm512_add_ps(v, _mm512_maskz_loadu_ps(m, bias + j)));
   }
 #endif
@@ -74,8 +72,8 @@ struct ReluGate {
                                                                Eigen::OuterStride<>(ldh));
     dst = (hm.array() > T(0)).select(dst.array(), T(0));
   }
-#if defined(__AVX512F__)
-  __m512 apply16(Index i, Index j, __m512 v, __mmask16 m) const {
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
+  SYNTHRL_AVX512_TARGET __m512 apply16(Index i, Index j, __m512 v, __mmask16 m) const {
     const __m512 hv = _mm512_maskz_loadu_ps(m, h + i * ldh + j);
     return _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(hv, _mm512_setzero_ps(), _CMP_GT_OQ), v);
   }
@@ -94,9 +92,9 @@ struct ReluGateSum {
     Eigen::Map<Eigen::Matrix<T, 1, Eigen::Dynamic>> a(acc, dst.cols());
     for (Index r = 0; r < std::min<Index>(g, dst.rows()); ++r) a += dst.row(r);
   }
-#if defined(__AVX512F__)
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
   // The kernel stores each column's rows in increasing order, so the sum runs in row order.
-  __m512 apply16(Index i, Index j, __m512 v, __mmask16 m) const {
+  SYNTHRL_AVX512_TARGET __m512 apply16(Index i, Index j, __m512 v, __mmask16 m) const {
     v = gate.apply16(i, j, v, m);
     if (i < g)
       _mm512_mask_storeu_ps(acc + j, m, _mm512_add_ps(_mm512_maskz_loadu_ps(m, acc + j), v));

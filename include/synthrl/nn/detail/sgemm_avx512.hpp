@@ -24,13 +24,16 @@
 /// The kernel alone (cache-resident tiles) runs at 87-90% of the FMA peak; whole products at
 /// the layer shapes 60-75% (Eigen's: 50-65%).
 
-#if defined(__AVX512F__)
-
-#include <immintrin.h>
+/// Every function is compiled for AVX-512F by attribute and called only on CPUs that have it
+/// (nn/detail/avx512.hpp says why: no definition depends on the translation unit's flags).
 
 #include <algorithm>
+#include <cstddef>
+#include <memory>
+#include <new>
 
 #include "synthrl/core/types.hpp"
+#include "synthrl/nn/detail/avx512.hpp"
 #include "synthrl/nn/detail/gemm_epilogue.hpp"
 
 namespace synthrl::detail::sgemm {
@@ -44,12 +47,45 @@ struct View {
   Index rs, cs;
 };
 
+/// Float scratch aligned to 64 bytes (the kernel's aligned loads), whatever alignment Eigen has
+/// in the translation unit (16 bytes without AVX flags). resize() does not keep the contents.
+class AlignedFloats {
+ public:
+  AlignedFloats() = default;
+  AlignedFloats(const AlignedFloats& o) { *this = o; }
+  AlignedFloats& operator=(const AlignedFloats& o) {
+    if (this != &o) {
+      resize(o.n_);
+      std::copy(o.data(), o.data() + o.n_, data());
+    }
+    return *this;
+  }
+  Index size() const { return n_; }
+  float* data() { return p_.get(); }
+  const float* data() const { return p_.get(); }
+  void resize(Index n) {
+    if (n == n_) return;
+    p_.reset(n > 0 ? static_cast<float*>(::operator new (
+                         static_cast<std::size_t>(n) * sizeof(float), std::align_val_t{kAlign}))
+                   : nullptr);
+    n_ = n;
+  }
+
+ private:
+  static constexpr std::size_t kAlign = 64;
+  struct Free {
+    void operator()(float* p) const { ::operator delete (p, std::align_val_t{kAlign}); }
+  };
+  std::unique_ptr<float[], Free> p_;
+  Index n_ = 0;
+};
+
 /// Grow-only packing buffers.
 struct Buffers {
-  Vec<float> b;     // (kc, nc) as 32-column panels
-  Vec<float> a;     // (mc, kc) of a column-major A as 12-row panels (16 floats per k)
-  Vec<float> edge;  // (kKc, kMr) bottom-edge tile of a row-major A
-  Vec<float> ct;    // (N, M) transposed C of a narrow product
+  AlignedFloats b;     // (kc, nc) as 32-column panels
+  AlignedFloats a;     // (mc, kc) of a column-major A as 12-row panels (16 floats per k)
+  AlignedFloats edge;  // (kKc, kMr) bottom-edge tile of a row-major A
+  AlignedFloats ct;    // (N, M) transposed C of a narrow product
   void reserve(Index kc, Index nc, Index mc) {
     const Index nb = kc * ((nc + kNr - 1) / kNr) * kNr, na = kc * ((mc + kMr - 1) / kMr) * kPa;
     if (b.size() < nb) b.resize(nb);
@@ -58,29 +94,33 @@ struct Buffers {
   }
 };
 
+#if defined(SYNTHRL_HAVE_AVX512_KERNEL)
+
 /// First w lanes of a 16-lane mask (w clamped to [0, 16]).
-inline __mmask16 lanes(Index w) {
+SYNTHRL_AVX512_TARGET inline __mmask16 lanes(Index w) {
   return w >= 16 ? __mmask16(0xFFFF) : (w <= 0 ? __mmask16(0) : __mmask16((1u << w) - 1u));
 }
 
+/// Lanes of 64-bit pairs: the even (lo) or odd (hi) pairs of a and b interleaved.
+SYNTHRL_AVX512_TARGET inline __m512 unpack_lo64(__m512 a, __m512 b) {
+  return _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
+}
+SYNTHRL_AVX512_TARGET inline __m512 unpack_hi64(__m512 a, __m512 b) {
+  return _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
+}
+
 /// In-register transpose of a 16 x 16 block: r[i] lane j <- r[j] lane i.
-inline void transpose16(__m512 r[16]) {
+SYNTHRL_AVX512_TARGET inline void transpose16(__m512 r[16]) {
   __m512 t[16];
   for (int i = 0; i < 16; i += 2) {  // 2 x 2 blocks of floats
     t[i] = _mm512_unpacklo_ps(r[i], r[i + 1]);
     t[i + 1] = _mm512_unpackhi_ps(r[i], r[i + 1]);
   }
-  const auto lo = [](__m512 a, __m512 b) {
-    return _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
-  };
-  const auto hi = [](__m512 a, __m512 b) {
-    return _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(a), _mm512_castps_pd(b)));
-  };
   for (int i = 0; i < 16; i += 4) {  // 4 x 4 blocks
-    r[i] = lo(t[i], t[i + 2]);
-    r[i + 1] = hi(t[i], t[i + 2]);
-    r[i + 2] = lo(t[i + 1], t[i + 3]);
-    r[i + 3] = hi(t[i + 1], t[i + 3]);
+    r[i] = unpack_lo64(t[i], t[i + 2]);
+    r[i + 1] = unpack_hi64(t[i], t[i + 2]);
+    r[i + 2] = unpack_lo64(t[i + 1], t[i + 3]);
+    r[i + 3] = unpack_hi64(t[i + 1], t[i + 3]);
   }
   for (int h = 0; h < 16; h += 8)  // 128-bit lanes, then 256-bit halves
     for (int i = 0; i < 4; ++i) {
@@ -96,7 +136,8 @@ inline void transpose16(__m512 r[16]) {
 /// B rows [k0, k0 + kc), columns [j0, j0 + nc) -> panels: panel q, row k at dst + (q kc + k) 32.
 /// Rows of B contiguous: two 16-float loads per k. Columns contiguous (B = X^T): 16 columns x
 /// 16 k are loaded along the columns and transposed in registers.
-inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float* dst) {
+SYNTHRL_AVX512_TARGET inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc,
+                                         float* dst) {
   for (Index q = 0; q * kNr < nc; ++q) {
     const Index jj = j0 + q * kNr, w = std::min(kNr, nc - q * kNr);
     float* d = dst + q * kc * kNr;
@@ -130,7 +171,8 @@ inline void pack_b(const View& B, Index k0, Index kc, Index j0, Index nc, float*
 /// Four panels per pass over k: each k's 48 floats (3 cache lines, prefetched 8 k ahead) are
 /// read once, while only four store streams are open (all panels of one k at once would collide
 /// in the L1 sets). 1.1-1.2x on weight-gradient products dy^T x (dy 3840 x 512 not in L2).
-inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float* dst) {
+SYNTHRL_AVX512_TARGET inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc,
+                                         float* dst) {
   constexpr Index kGroup = 4;  // panels per pass: 48 floats = 3 cache lines of each k
   const Index panels = (mc + kMr - 1) / kMr;
   for (Index t0 = 0; t0 < panels; t0 += kGroup) {
@@ -158,8 +200,9 @@ inline void pack_a(const View& A, Index i0, Index mc, Index k0, Index kc, float*
 /// the 32 zmm registers, and inlined into a caller whose epilogue keeps vectors live, GCC
 /// spilled b1 to the stack (one extra load per FMA).
 template <bool kRowMajorA>
-[[gnu::noinline]] void accumulate(Index kc, const float* a, Index lda, const float* bp,
-                                  const float* pf, __m512 (&acc)[kMr][2]) {
+[[gnu::noinline]] SYNTHRL_AVX512_TARGET void accumulate(Index kc, const float* a, Index lda,
+                                                        const float* bp, const float* pf,
+                                                        __m512 (&acc)[kMr][2]) {
   __m512 s[kMr][2];
 #pragma GCC unroll 12
   for (int r = 0; r < kMr; ++r) s[r][0] = s[r][1] = _mm512_setzero_ps();
@@ -206,9 +249,10 @@ template <bool kRowMajorA>
 /// One tile: rows [0, mr) of C (ldc) get alpha * sum_k A(r, k) Bp(k, :) (masked to m0|m1
 /// columns; the sum as in accumulate()), added to C when `add`, then epi in the last K block.
 template <bool kRowMajorA, class Epi>
-inline void tile(Index kc, const float* a, Index lda, const float* bp, float* c, Index ldc,
-                 Index mr, __mmask16 m0, __mmask16 m1, float alpha, bool add, const Epi& epi,
-                 Index row0, Index col0, bool last, const float* pf = nullptr) {
+SYNTHRL_AVX512_TARGET inline void tile(Index kc, const float* a, Index lda, const float* bp,
+                                       float* c, Index ldc, Index mr, __mmask16 m0, __mmask16 m1,
+                                       float alpha, bool add, const Epi& epi, Index row0,
+                                       Index col0, bool last, const float* pf = nullptr) {
   __m512 acc[kMr][2];
   accumulate<kRowMajorA>(kc, a, lda, bp, pf, acc);
   const __m512 va = _mm512_set1_ps(alpha);
@@ -243,13 +287,15 @@ inline bool narrow_transposed(Index M, Index N, Index K) {
 }
 
 template <class Epi>
-void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
-          const View& B, float alpha, bool accumulate, const Epi& epi);
+SYNTHRL_AVX512_TARGET void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K,
+                                const View& A, const View& B, float alpha, bool accumulate,
+                                const Epi& epi);
 
 /// C (M, N) = alpha A B (+ C) through its transpose in buf.ct: the same products in the same k
 /// order, so the same bits as the direct product.
-inline void gemm_transposed(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K,
-                            const View& A, const View& B, float alpha, bool accumulate) {
+SYNTHRL_AVX512_TARGET inline void gemm_transposed(Buffers& buf, float* C, Index ldc, Index M,
+                                                  Index N, Index K, const View& A, const View& B,
+                                                  float alpha, bool accumulate) {
   if (buf.ct.size() < M * N) buf.ct.resize(M * N);
   float* ct = buf.ct.data();  // (N, M)
   if (accumulate)
@@ -263,8 +309,9 @@ inline void gemm_transposed(Buffers& buf, float* C, Index ldc, Index M, Index N,
 
 /// C (M, N; row stride ldc) = epi(alpha A B (+ C when accumulate)). K >= 1.
 template <class Epi>
-void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const View& A,
-          const View& B, float alpha, bool accumulate, const Epi& epi) {
+SYNTHRL_AVX512_TARGET void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K,
+                                const View& A, const View& B, float alpha, bool accumulate,
+                                const Epi& epi) {
   if constexpr (!Epi::kActive) {
     if (narrow_transposed(M, N, K)) {
       gemm_transposed(buf, C, ldc, M, N, K, A, B, alpha, accumulate);
@@ -292,7 +339,7 @@ void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const Vi
               ap[k * kMr + r] = full + r < mc ? A.p[(ic + full + r) * lda + pc + k] : 0.0f;
         }
         // Tile (i, q): rows [i, i + 12) of the block, columns of B panel q.
-        const auto run = [&](Index i, Index q) {
+        const auto run = [&](Index i, Index q) SYNTHRL_AVX512_TARGET {
           const Index w = std::min(kNr, nc - q * kNr), mr = std::min(kMr, ic + mc - i);
           const __mmask16 m0 = lanes(w), m1 = lanes(w - 16);
           const float* bp = buf.b.data() + q * kc * kNr;
@@ -321,6 +368,6 @@ void gemm(Buffers& buf, float* C, Index ldc, Index M, Index N, Index K, const Vi
   }
 }
 
-}  // namespace synthrl::detail::sgemm
+#endif  // SYNTHRL_HAVE_AVX512_KERNEL
 
-#endif  // __AVX512F__
+}  // namespace synthrl::detail::sgemm

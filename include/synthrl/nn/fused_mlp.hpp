@@ -1,7 +1,9 @@
 #pragma once
-/// @file algo/cql/detail/relu_mlp.hpp
-/// The ReLU MLP behind the CQL critics and actor, with a row-selective backward so one forward
-/// pass over many row blocks can serve losses whose parameter gradients must not mix.
+/// @file nn/fused_mlp.hpp
+/// The fast ReLU MLP: the network of nn/mlp.hpp (same constructor, parameters, names and
+/// values up to summation order; tests/nn/test_mlp.cpp holds the two equal), with blocked,
+/// fused passes and a row-selective backward, so one forward pass over many row blocks can
+/// serve losses whose parameter gradients must not mix. It runs the CQL critics and actor.
 ///
 ///   forward:  h_0 = x;  h_{k+1} = relu(h_k W_k^T + b_k)  (k < L);  y = h_L W_L^T + b_L
 ///             x: (N, in), h_k: (N, H_k), y: (N, out). Caches x and every h_k.
@@ -34,29 +36,25 @@
 #include "synthrl/core/types.hpp"
 #include "synthrl/nn/detail/gemm.hpp"
 #include "synthrl/nn/linear.hpp"
+#include "synthrl/nn/mlp.hpp"
 #include "synthrl/nn/params.hpp"
 
-namespace synthrl::detail {
+namespace synthrl {
 
+/// ReLU MLP in -> hidden... -> out with blocked, fused passes (see the file comment).
+/// @tparam T floating-point scalar (`std::floating_point`).
 template <std::floating_point T>
-class ReluMlp {
+class FusedMlp {
  public:
   /// Rows per block of the forward and backward passes (256 x 256 floats = 256 KB per buffer);
   /// a multiple of the GEMM's K block, so the weight gradients add exactly as in one product
   /// over all rows.
   static constexpr Index kBlockRows = 256;
 
-  ReluMlp() = default;
+  FusedMlp() = default;
   /// in -> hidden... (ReLU) -> out; PyTorch default init for every layer.
-  ReluMlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng) {
-    require(!hidden.empty(), "ReluMlp::ReluMlp", "number of hidden layers", 0, ">= 1");
-    Index prev = in;
-    for (Index h : hidden) {
-      require(h >= 1, "ReluMlp::ReluMlp", "hidden size", h, ">= 1");
-      layers_.emplace_back(prev, h, rng);
-      prev = h;
-    }
-    layers_.emplace_back(prev, out, rng);
+  FusedMlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng)
+      : layers_(mlp_layers<T>(in, hidden, out, rng, "FusedMlp::FusedMlp")) {
     h_.resize(hidden.size());
     dzb_.resize(hidden.size());
   }
@@ -69,8 +67,8 @@ class ReluMlp {
   const Linear<T>& layer(std::size_t k) const { return layers_[k]; }
   Linear<T>& head() { return layers_.back(); }
 
-  /// Side: LaneHelp::Side that may run row blocks on the other lane (nullptr: this lane).
-  using Side = LaneHelp::Side;
+  /// Side: detail::LaneHelp::Side that may run row blocks on the other lane (nullptr: this lane).
+  using Side = detail::LaneHelp::Side;
 
   /// Hidden layers only: x (N, in) -> features h_L (N, H_L). Caches for backward_features.
   const Mat<T>& forward_features(const Eigen::Ref<const Mat<T>>& x, Side* side = nullptr) {
@@ -98,18 +96,18 @@ class ReluMlp {
   /// Same, with the caller's packing buffers: touches nothing of this network, so it may run on
   /// one thread while another runs forward/backward.
   void predict(const Eigen::Ref<const Mat<T>>& x, Mat<T>& y, Mat<T> (&work)[2],
-               GemmWorkspace<T>& ws) const {
-    check_cols("ReluMlp::predict", "x", x, in_features());
+               detail::GemmWorkspace<T>& ws) const {
+    check_cols("FusedMlp::predict", "x", x, in_features());
     const Mat<T>* h = nullptr;
     for (std::size_t k = 0; k + 1 < layers_.size(); ++k) {
       const Linear<T>& L = layers_[k];
       Mat<T>& out = work[k % 2];
       out.resize(x.rows(), L.out_features());
-      const BiasRelu<T> bias_relu{L.bias().data()};
+      const detail::BiasRelu<T> bias_relu{L.bias().data()};
       if (h == nullptr)
-        gemm(ws, out, x, L.weight().transpose(), T(1), false, bias_relu);
+        detail::gemm(ws, out, x, L.weight().transpose(), T(1), false, bias_relu);
       else
-        gemm(ws, out, *h, L.weight().transpose(), T(1), false, bias_relu);
+        detail::gemm(ws, out, *h, L.weight().transpose(), T(1), false, bias_relu);
       h = &out;
     }
     const Linear<T>& L = layers_.back();
@@ -123,9 +121,9 @@ class ReluMlp {
   /// dx_row0 = N to skip it. side: see the file comment (nullptr: this lane only).
   void backward(const Eigen::Ref<const Mat<T>>& dy, Index grad_rows, Index dx_row0, Index dx_col0,
                 Side* side = nullptr) {
-    require_forwarded("ReluMlp::backward", y_);
-    check_same_shape("ReluMlp::backward", "dy", dy, y_);
-    check_rows("ReluMlp::backward", grad_rows, dx_row0, dx_col0);
+    require_forwarded("FusedMlp::backward", y_);
+    check_same_shape("FusedMlp::backward", "dy", dy, y_);
+    check_rows("FusedMlp::backward", grad_rows, dx_row0, dx_col0);
     Linear<T>& L = layers_.back();
     if (L.out_features() == 1) {
       backward_blocks(
@@ -142,9 +140,9 @@ class ReluMlp {
   /// Back-propagates dh (N, H_L) = dL/d(features) through the hidden layers.
   void backward_features(const Eigen::Ref<const Mat<T>>& dh, Index grad_rows, Index dx_row0,
                          Index dx_col0, Side* side = nullptr) {
-    require_forwarded("ReluMlp::backward_features", x_);
-    check_shape("ReluMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
-    check_rows("ReluMlp::backward_features", grad_rows, dx_row0, dx_col0);
+    require_forwarded("FusedMlp::backward_features", x_);
+    check_shape("FusedMlp::backward_features", "dh", dh, x_.rows(), feature_dim());
+    check_rows("FusedMlp::backward_features", grad_rows, dx_row0, dx_col0);
     backward_blocks(grad_rows, dx_row0, dx_col0, side,
                     [&](Index r0, Index n, Index gb, BlockMap& dz) {
                       dz = dh.middleRows(r0, n);
@@ -156,13 +154,13 @@ class ReluMlp {
   /// hidden layers, with dh formed inside the product (no copy, no extra pass).
   void backward_through(const Eigen::Ref<const Mat<T>>& dy, const Mat<T>& W, Index grad_rows,
                         Index dx_row0, Index dx_col0, Side* side = nullptr) {
-    require_forwarded("ReluMlp::backward_through", x_);
-    check_shape("ReluMlp::backward_through", "dy", dy, x_.rows(), W.rows());
-    check_cols("ReluMlp::backward_through", "W", W, feature_dim());
-    check_rows("ReluMlp::backward_through", grad_rows, dx_row0, dx_col0);
+    require_forwarded("FusedMlp::backward_through", x_);
+    check_shape("FusedMlp::backward_through", "dy", dy, x_.rows(), W.rows());
+    check_cols("FusedMlp::backward_through", "W", W, feature_dim());
+    check_rows("FusedMlp::backward_through", grad_rows, dx_row0, dx_col0);
     backward_blocks(grad_rows, dx_row0, dx_col0, side,
                     [&](Index r0, Index n, Index gb, BlockMap& dz) {
-                      gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
+                      detail::gemm(ws_, dz, dy.middleRows(r0, n), W, T(1), false, top_gate(r0, gb));
                     });
   }
 
@@ -173,14 +171,11 @@ class ReluMlp {
   void zero_grad() {
     for (auto& L : layers_) L.zero_grad();
   }
-  /// "fc0.weight", "fc0.bias", ..., then the head as `head_name`.weight/bias.
+  /// "fc0.weight", "fc0.bias", ..., then the head as `head_name`weight/bias ("fc<L>." when
+  /// empty), in the order of nn/mlp.hpp.
   template <class F>
-  void visit_params(F&& f, std::string_view head_name = "last_fc_layer.") {
-    for (std::size_t k = 0; k + 1 < layers_.size(); ++k) {
-      const std::string pre = "fc" + std::to_string(k) + ".";
-      layers_[k].visit_params(prefixed(f, pre));
-    }
-    layers_.back().visit_params(prefixed(f, head_name));
+  void visit_params(F&& f, std::string_view head_name = {}) {
+    visit_mlp_params(layers_, f, head_name);
   }
 
  private:
@@ -204,13 +199,13 @@ class ReluMlp {
   // lane (with its own packing and h_0 buffers).
   template <class Head>
   void forward_blocks(const Eigen::Ref<const Mat<T>>& x, Side* side, Head&& head) {
-    check_cols("ReluMlp::forward", "x", x, in_features());
+    check_cols("FusedMlp::forward", "x", x, in_features());
     x_ = x;
     const Index N = x_.rows();
     recompute_h0_ = h_.size() > 1 && N > kBlockRows;
     for (std::size_t k = 0; k < h_.size(); ++k)
       if (keeps(k)) h_[k].resize(N, layers_[k].out_features());
-    const auto block = [&](Index r0, Index n, GemmWorkspace<T>& ws, Mat<T>& h0) {
+    const auto block = [&](Index r0, Index n, detail::GemmWorkspace<T>& ws, Mat<T>& h0) {
       for (std::size_t k = 0; k < h_.size(); ++k) layer_forward(k, r0, n, ws, h0);
       head(r0, n);
     };
@@ -244,15 +239,15 @@ class ReluMlp {
 
   // h_k = relu(h_{k-1} W_k^T + b_k) for block rows [r0, r0 + n), packing in ws (h_0 in h0 when
   // not kept).
-  void layer_forward(std::size_t k, Index r0, Index n, GemmWorkspace<T>& ws, Mat<T>& h0) {
+  void layer_forward(std::size_t k, Index r0, Index n, detail::GemmWorkspace<T>& ws, Mat<T>& h0) {
     const Linear<T>& L = layers_[k];
     const auto in = rows_of(static_cast<std::ptrdiff_t>(k) - 1, r0, n, h0);
-    const BiasRelu<T> bias_relu{L.bias().data()};
+    const detail::BiasRelu<T> bias_relu{L.bias().data()};
     if (keeps(k)) {
-      gemm(ws, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
+      detail::gemm(ws, h_[k].middleRows(r0, n), in, L.weight().transpose(), T(1), false, bias_relu);
     } else {
-      gemm(ws, block_of(h0, n, L.out_features()), in, L.weight().transpose(), T(1), false,
-           bias_relu);
+      detail::gemm(ws, block_of(h0, n, L.out_features()), in, L.weight().transpose(), T(1), false,
+                   bias_relu);
     }
   }
 
@@ -266,7 +261,7 @@ class ReluMlp {
 
   // ReLU gate of the top hidden layer for block rows [r0, r0 + n), adding rows [0, gb) of
   // the block into that layer's bias gradient.
-  ReluGateSum<T> top_gate(Index r0, Index gb) {
+  detail::ReluGateSum<T> top_gate(Index r0, Index gb) {
     const Mat<T>& hL = h_.back();
     T* db = layers_[layers_.size() - 2].bias_grad().data();
     return {{hL.data() + r0 * hL.cols(), hL.cols()}, db, gb};
@@ -315,10 +310,10 @@ class ReluMlp {
       for (std::size_t kk = h_.size(); kk-- > 0;) {
         const BlockMap dz = block_of(dzb_[kk], n, layers_[kk].out_features());  // dL/dz_kk
         // dW_kk += rows [0, gb) of dz_kk^T h_{kk-1} (x for kk = 0).
-        const auto weight_grad = [&](GemmWorkspace<T>& ws) {
+        const auto weight_grad = [&](detail::GemmWorkspace<T>& ws) {
           if (gb > 0)
-            gemm(ws, layers_[kk].weight_grad(), dz.topRows(gb).transpose(),
-                 rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb, h0_), T(1), true);
+            detail::gemm(ws, layers_[kk].weight_grad(), dz.topRows(gb).transpose(),
+                         rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, gb, h0_), T(1), true);
         };
         // dz_{kk-1} = (dz_kk W_kk) * [h_{kk-1} > 0], db_{kk-1} += its rows [0, gb); for kk = 0
         // the input gradient of the block's rows [lo, r0 + n).
@@ -326,11 +321,12 @@ class ReluMlp {
           if (kk > 0) {
             const Index width = layers_[kk - 1].out_features();
             const auto h = rows_of(static_cast<std::ptrdiff_t>(kk) - 1, r0, n, h0_);
-            gemm(ws_, block_of(dzb_[kk - 1], n, width), dz, layers_[kk].weight(), T(1), false,
-                 ReluGateSum<T>{{h.data(), width}, layers_[kk - 1].bias_grad().data(), gb});
+            detail::gemm(
+                ws_, block_of(dzb_[kk - 1], n, width), dz, layers_[kk].weight(), T(1), false,
+                detail::ReluGateSum<T>{{h.data(), width}, layers_[kk - 1].bias_grad().data(), gb});
           } else if (m > 0) {
-            gemm(ws_, dx_.middleRows(lo - dx_row0, m), dz.middleRows(lo - r0, m),
-                 layers_[0].weight().rightCols(nc), T(1), false);
+            detail::gemm(ws_, dx_.middleRows(lo - dx_row0, m), dz.middleRows(lo - r0, m),
+                         layers_[0].weight().rightCols(nc), T(1), false);
           }
         };
         if (side != nullptr && gb > 0 && (kk > 0 || m > 0)) {
@@ -344,15 +340,15 @@ class ReluMlp {
   }
 
   std::vector<Linear<T>> layers_;
-  Mat<T> x_;                     // (N, in)
-  std::vector<Mat<T>> h_;        // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
-  Mat<T> h0_, h0_side_;          // (n, H_0) h_0 of the current block when recompute_h0_
-  bool recompute_h0_ = false;    // h_0 recomputed per block in backward (set by forward)
-  std::vector<Mat<T>> dzb_;      // dzb_[k]: (n, H_k) gradient before ReLU of one row block
-  Mat<T> y_;                     // (N, out)
-  Mat<T> dx_;                    // (N - dx_row0, in - dx_col0)
-  mutable GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
-  GemmWorkspace<T> ws_side_;     // those of the pieces offered to the other lane
+  Mat<T> x_;                             // (N, in)
+  std::vector<Mat<T>> h_;                // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
+  Mat<T> h0_, h0_side_;                  // (n, H_0) h_0 of the current block when recompute_h0_
+  bool recompute_h0_ = false;            // h_0 recomputed per block in backward (set by forward)
+  std::vector<Mat<T>> dzb_;              // dzb_[k]: (n, H_k) gradient before ReLU of one row block
+  Mat<T> y_;                             // (N, out)
+  Mat<T> dx_;                            // (N - dx_row0, in - dx_col0)
+  mutable detail::GemmWorkspace<T> ws_;  // packing buffers of the products (predict is const)
+  detail::GemmWorkspace<T> ws_side_;     // those of the pieces offered to the other lane
 };
 
-}  // namespace synthrl::detail
+}  // namespace synthrl
