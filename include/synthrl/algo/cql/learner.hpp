@@ -118,9 +118,7 @@ class CqlLearner {
   /// Builds fresh networks from `rng` (critic 1, critic 2, actor; targets are copies); the
   /// regulariser from the configuration (regulariser_from, policies.hpp), a default target rule.
   CqlLearner(const CqlConfig& cfg, Rng& rng)
-      : CqlLearner(cfg, rng,
-                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling),
-                   Target{}) {}
+      : CqlLearner(cfg, rng, regulariser_from<Reg>(cfg), Target{}) {}
   /// The same with the user's regulariser and target rule (cfg's min_q_weight, cql_temp and
   /// importance_sampling are then the regulariser's business, not the learner's).
   CqlLearner(const CqlConfig& cfg, Rng& rng, Reg regulariser, Target target_rule)

@@ -36,6 +36,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "synthrl/algo/cql/config.hpp"
 #include "synthrl/core/check.hpp"
 #include "synthrl/core/types.hpp"
 
@@ -113,6 +114,12 @@ R regulariser_from(double weight, double temperature, bool importance_sampling) 
     return R{weight, temperature, importance_sampling};
   else
     return R{};
+}
+/// The same from a configuration's min_q_weight, cql_temp and importance_sampling (what the
+/// learner and the trainer build when the user passes no regulariser).
+template <class R>
+R regulariser_from(const CqlConfig& cfg) {
+  return regulariser_from<R>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling);
 }
 
 /// A target rule transforms y = min(Q1', Q2')(s', a') in place.

@@ -119,9 +119,7 @@ class CqlTrainer {
              Target target_rule = {}) = delete;
   /// Borrows `data` (it must outlive the trainer). Validates dims and sizes buffers.
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data)
-      : CqlTrainer(cfg, data,
-                   regulariser_from<Reg>(cfg.min_q_weight, cfg.cql_temp, cfg.importance_sampling)) {
-  }
+      : CqlTrainer(cfg, data, regulariser_from<Reg>(cfg)) {}
   /// The same with the user's regulariser and target rule (a rule with a bound gets Safe Q's
   /// q_max when cfg.safe_q is on, as above).
   CqlTrainer(const CqlConfig& cfg, const CqlData<T>& data, Reg regulariser, Target target_rule = {})
