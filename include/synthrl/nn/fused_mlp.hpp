@@ -44,8 +44,14 @@ namespace synthrl {
 /// ReLU MLP in -> hidden... -> out with blocked, fused passes (see the file comment).
 /// @tparam T floating-point scalar (`std::floating_point`).
 template <std::floating_point T>
-class FusedMlp {
+class FusedMlp : public MlpLayers<T> {
+  using MlpLayers<T>::layers_;
+
  public:
+  using MlpLayers<T>::feature_dim;
+  using MlpLayers<T>::in_features;
+  using MlpLayers<T>::out_features;
+
   /// Rows per block of the forward and backward passes (256 x 256 floats = 256 KB per buffer);
   /// a multiple of the GEMM's K block, so the weight gradients add exactly as in one product
   /// over all rows.
@@ -54,18 +60,10 @@ class FusedMlp {
   FusedMlp() = default;
   /// in -> hidden... (ReLU) -> out; PyTorch default init for every layer.
   FusedMlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng)
-      : layers_(mlp_layers<T>(in, hidden, out, rng, "FusedMlp::FusedMlp")) {
+      : MlpLayers<T>(mlp_layers<T>(in, hidden, out, rng, "FusedMlp::FusedMlp")) {
     h_.resize(hidden.size());
     dzb_.resize(hidden.size());
   }
-
-  Index in_features() const { return layers_.front().in_features(); }
-  Index out_features() const { return layers_.back().out_features(); }
-  Index feature_dim() const { return layers_.back().in_features(); }
-  std::size_t num_hidden() const { return layers_.size() - 1; }
-  Linear<T>& layer(std::size_t k) { return layers_[k]; }
-  const Linear<T>& layer(std::size_t k) const { return layers_[k]; }
-  Linear<T>& head() { return layers_.back(); }
 
   /// Side: detail::LaneHelp::Side that may run row blocks on the other lane (nullptr: this lane).
   using Side = detail::LaneHelp::Side;
@@ -167,16 +165,6 @@ class FusedMlp {
   const Mat<T>& input_grad() const { return dx_; }
   const Mat<T>& output() const { return y_; }
   const Mat<T>& features() const { return h_.back(); }
-
-  void zero_grad() {
-    for (auto& L : layers_) L.zero_grad();
-  }
-  /// "fc0.weight", "fc0.bias", ..., then the head as `head_name`weight/bias ("fc<L>." when
-  /// empty), in the order of nn/mlp.hpp.
-  template <class F>
-  void visit_params(F&& f, std::string_view head_name = {}) {
-    visit_mlp_params(layers_, f, head_name);
-  }
 
  private:
   // acc += sum of the first g rows of m (contiguous row adds; a column-wise sum of a
@@ -339,7 +327,6 @@ class FusedMlp {
     }
   }
 
-  std::vector<Linear<T>> layers_;
   Mat<T> x_;                             // (N, in)
   std::vector<Mat<T>> h_;                // h_[k]: (N, H_k) post-ReLU (h_[0] unless recompute_h0_)
   Mat<T> h0_, h0_side_;                  // (n, H_0) h_0 of the current block when recompute_h0_

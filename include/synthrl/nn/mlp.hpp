@@ -48,37 +48,10 @@ std::vector<Linear<T>> mlp_layers(Index in, const std::vector<Index>& hidden, In
   return layers;
 }
 
-/// Hands out (name, param, grad) of MLP layers: "fc<k>." for the hidden ones, `head_name`
-/// ("fc<L>." when empty) for the last.
-template <class Layers, class F>
-void visit_mlp_params(Layers& layers, F&& f, std::string_view head_name) {
-  for (std::size_t k = 0; k < layers.size(); ++k) {
-    const std::string pre = k + 1 == layers.size() && !head_name.empty()
-                                ? std::string(head_name)
-                                : "fc" + std::to_string(k) + ".";
-    layers[k].visit_params(prefixed(f, pre));
-  }
-}
-
-/// Plain ReLU MLP in -> hidden... -> out (see the file comment).
-/// @tparam T floating-point scalar (`std::floating_point`).
+/// The layer stack both MLPs share: sizes, layers, zero_grad and the parameter names.
 template <std::floating_point T>
-class Mlp {
+class MlpLayers {
  public:
-  Mlp() = default;
-  /// in -> hidden... (ReLU) -> out; PyTorch default init for every layer.
-  Mlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng)
-      : Mlp(mlp_layers<T>(in, hidden, out, rng, "Mlp::Mlp")) {}
-  /// From given layers (at least two; each one's input size the previous one's output size).
-  explicit Mlp(std::vector<Linear<T>> layers) : layers_(std::move(layers)) {
-    require(layers_.size() >= 2, "Mlp::Mlp", "number of layers", layers_.size(), ">= 2");
-    for (std::size_t k = 1; k < layers_.size(); ++k)
-      require(layers_[k].in_features() == layers_[k - 1].out_features(), "Mlp::Mlp",
-              "input size of layer " + std::to_string(k), layers_[k].in_features(),
-              layers_[k - 1].out_features());
-    h_.resize(layers_.size() - 1);
-  }
-
   Index in_features() const { return layers_.front().in_features(); }
   Index out_features() const { return layers_.back().out_features(); }
   Index feature_dim() const { return layers_.back().in_features(); }
@@ -86,6 +59,52 @@ class Mlp {
   Linear<T>& layer(std::size_t k) { return layers_.at(k); }
   const Linear<T>& layer(std::size_t k) const { return layers_.at(k); }
   Linear<T>& head() { return layers_.back(); }
+
+  void zero_grad() {
+    for (auto& L : layers_) L.zero_grad();
+  }
+  /// Hands out (name, param, grad): "fc<k>." for the hidden layers, then the head as
+  /// `head_name` ("fc<L>." when empty).
+  template <class F>
+  void visit_params(F&& f, std::string_view head_name = {}) {
+    for (std::size_t k = 0; k < layers_.size(); ++k) {
+      const std::string pre = k + 1 == layers_.size() && !head_name.empty()
+                                  ? std::string(head_name)
+                                  : "fc" + std::to_string(k) + ".";
+      layers_[k].visit_params(prefixed(f, pre));
+    }
+  }
+
+ protected:
+  MlpLayers() = default;
+  explicit MlpLayers(std::vector<Linear<T>> layers) : layers_(std::move(layers)) {}
+  std::vector<Linear<T>> layers_;  // hidden layers, then the head
+};
+
+/// Plain ReLU MLP in -> hidden... -> out (see the file comment).
+/// @tparam T floating-point scalar (`std::floating_point`).
+template <std::floating_point T>
+class Mlp : public MlpLayers<T> {
+  using MlpLayers<T>::layers_;
+
+ public:
+  using MlpLayers<T>::feature_dim;
+  using MlpLayers<T>::in_features;
+  using MlpLayers<T>::out_features;
+
+  Mlp() = default;
+  /// in -> hidden... (ReLU) -> out; PyTorch default init for every layer.
+  Mlp(Index in, const std::vector<Index>& hidden, Index out, Rng& rng)
+      : Mlp(mlp_layers<T>(in, hidden, out, rng, "Mlp::Mlp")) {}
+  /// From given layers (at least two; each one's input size the previous one's output size).
+  explicit Mlp(std::vector<Linear<T>> layers) : MlpLayers<T>(std::move(layers)) {
+    require(layers_.size() >= 2, "Mlp::Mlp", "number of layers", layers_.size(), ">= 2");
+    for (std::size_t k = 1; k < layers_.size(); ++k)
+      require(layers_[k].in_features() == layers_[k - 1].out_features(), "Mlp::Mlp",
+              "input size of layer " + std::to_string(k), layers_[k].in_features(),
+              layers_[k - 1].out_features());
+    h_.resize(layers_.size() - 1);
+  }
 
   /// x (N, in) -> h_L (N, H_L). Caches for backward_features / backward_through.
   const Mat<T>& forward_features(const Eigen::Ref<const Mat<T>>& x) {
@@ -151,16 +170,6 @@ class Mlp {
   /// h_{k+1} = relu(z_k) of the last forward: (N, H_k), k < num_hidden().
   const Mat<T>& hidden(std::size_t k) const { return h_.at(k); }
 
-  void zero_grad() {
-    for (auto& L : layers_) L.zero_grad();
-  }
-  /// "fc0.weight", "fc0.bias", ..., then the head as `head_name`weight/bias ("fc<L>." when
-  /// empty).
-  template <class F>
-  void visit_params(F&& f, std::string_view head_name = {}) {
-    visit_mlp_params(layers_, f, head_name);
-  }
-
  private:
   void check_rows(const char* where, Index grad_rows, Index dx_row0, Index dx_col0) const {
     const Index N = x_.rows();
@@ -182,7 +191,6 @@ class Mlp {
     dx_ = dh_.bottomRows(x_.rows() - dx_row0).rightCols(in_features() - dx_col0);
   }
 
-  std::vector<Linear<T>> layers_;
   Mat<T> x_;               // (N, in)
   std::vector<Mat<T>> h_;  // h_[k]: (N, H_k) post-ReLU
   Mat<T> y_;               // (N, out)
