@@ -17,6 +17,7 @@
 ///             checkpoint.h5 = a.save(w), counter update = u [, counter milliseconds],
 ///             a.save_attrs(w), renamed into place atomically
 ///             progress bar: u of updates, "<status> <value of status_column in the last row>"
+///             (nothing when the rows have no such column)
 ///
 /// Every checkpoint covers the rows before it, so a resumed run recomputes exactly the rows it
 /// dropped; with the algorithm's state restored bit for bit, its numbers equal an uninterrupted
@@ -62,7 +63,7 @@ struct RunLoopOptions {
   std::int64_t checkpoint_every = 0;  ///< updates per checkpoint (and the last); 0: every row
   bool resume = false;                ///< continue from checkpoint.h5 when there is one
   bool record_milliseconds = false;   ///< write the counter "milliseconds" into checkpoints
-  std::string label;                  ///< progress bar label ("train cql")
+  std::string label{};                ///< progress bar label ("train cql")
   bool quiet = false;                 ///< no progress bar
   std::string status = "score";       ///< progress bar text before the value
   std::string status_column = "normalized_score";  ///< progress column shown after `status`
@@ -113,10 +114,11 @@ RunLoopResult run_loop(RunDir& run, A& algo, const JsonObject& config, const Run
     run.write_config(config);
     save();  // the first checkpoint comes before the first progress row
   }
-  auto status = [&] {
-    return run.rows().empty()
-               ? std::string()
-               : o.status + " " + std::to_string(RunDir::value(run.rows().back(), o.status_column));
+  auto status = [&] {  // "<status> <value>" of the last row; nothing without the column
+    if (run.rows().empty()) return std::string();
+    for (const auto& [name, value] : run.rows().back().values)
+      if (name == o.status_column) return o.status + " " + std::to_string(value);
+    return std::string();
   };
   std::string shown = status();
   ProgressBar bar(o.label, o.updates, !o.quiet);
