@@ -13,7 +13,7 @@
 ///                   Uniform rows (IID tokens, tau = inf) are drawn as rng.below(n) without a row.
 ///   FastSampling    the row sampler synthrl ships: Walker/Vose alias tables, one draw per 64-bit
 ///                   word (alias_table.hpp).
-/// A user policy is a struct with kName, Entry, build and draw (tests/synthetic/test_sampling.cpp
+/// A user policy is a struct with kName, Entry, build and draw (tests/synthetic/test_fast_io.cpp
 /// writes one from cumulative sums).
 
 #include <concepts>
